@@ -1,0 +1,51 @@
+# DexDrummer set-up: `make demo` runs the main job on its defaults, `make test` runs the tests.
+# Both create .venv in the checkout and install into it when pyproject.toml changed (idempotent).
+
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+# Installed first, only when no torch is in the venv yet. On this project's machines the pinned
+# release is a CPU wheel on local disk; elsewhere PyPI's wheel for the same pin (CUDA on Linux).
+# Override it, e.g. `make TORCH_SPEC='torch==2.13.0 --index-url https://download.pytorch.org/whl/cu128'`.
+TORCH_SPEC ?= torch==2.13.0
+PYTEST_ARGS ?= -n 2
+EGL_PACKAGES := libegl1 libegl-mesa0 libgl1-mesa-dri
+
+.PHONY: install demo test test-fast sysdeps clean
+
+install: $(STAMP) sysdeps
+
+$(BIN)/python:
+	$(PYTHON) -m venv $(VENV)
+
+$(STAMP): pyproject.toml | $(BIN)/python
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -c "import torch" 2>/dev/null || $(BIN)/python -m pip install --quiet $(TORCH_SPEC)
+	$(BIN)/python -m pip install --quiet -e ".[dev]"
+	touch $(STAMP)
+
+# Offscreen rendering (MUJOCO_GL=egl) needs Mesa's EGL. Installed when missing and we are root;
+# otherwise say what to install.
+sysdeps:
+	@if ! ldconfig -p 2>/dev/null | grep -q libEGL_mesa; then \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+	    echo "installing $(EGL_PACKAGES) for offscreen rendering"; \
+	    (apt-get install -y -qq $(EGL_PACKAGES) >/dev/null 2>&1 || \
+	     (apt-get update -qq >/dev/null 2>&1 && apt-get install -y -qq $(EGL_PACKAGES) >/dev/null)); \
+	  else \
+	    echo "warning: offscreen rendering needs $(EGL_PACKAGES) (install them as root)"; \
+	  fi; \
+	fi
+
+demo: install
+	$(BIN)/dexdrummer songs
+
+test: install
+	MUJOCO_GL=egl $(BIN)/python -m pytest $(PYTEST_ARGS)
+
+test-fast: install
+	MUJOCO_GL=egl $(BIN)/python -m pytest $(PYTEST_ARGS) -m "not slow"
+
+clean:
+	rm -rf $(VENV) .pytest_cache .hypothesis

@@ -1,0 +1,195 @@
+"""The ``dexdrummer`` command: one subcommand per job.
+
+The music subcommands (``songs``, ``song-info``, ``score-hits``, ``export``)
+import only the music layer, so they start in a fraction of a second and can be
+scripted over folders of MIDI files. Subcommands that run jobs take hydra
+overrides (``key=value``) after their name.
+
+Errors a user can cause end as one line on stderr and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+from typing import Callable, Sequence
+
+from dexdrummer.errors import DexDrummerError
+
+EXIT_USAGE = 2
+log = logging.getLogger("dexdrummer")
+
+
+# Music subcommands -------------------------------------------------------------------------------
+
+def _cmd_songs(args: argparse.Namespace) -> int:
+    from dexdrummer.music.library import SONGS
+
+    rows = []
+    for spec in SONGS.values():
+        perf = spec.performance()
+        rows.append({"name": spec.name, "genre": spec.genre, "difficulty": spec.difficulty,
+                     "tempo_bpm": spec.tempo_bpm, "tempo_factor": spec.tempo_factor,
+                     "duration_s": round(perf.end_s, 6), "n_hits": len(perf),
+                     "hits_per_piece": perf.hits_per_piece(), "description": spec.description})
+    if args.json:
+        print(json.dumps(rows, indent=2))
+        return 0
+    print(f"{'name':<14} {'genre':<9} {'difficulty':<10} {'bpm':>5} {'x':>3} {'dur_s':>6} {'hits':>5}  per piece")
+    for r in rows:
+        per = " ".join(f"{p}={n}" for p, n in r["hits_per_piece"].items() if n)
+        print(f"{r['name']:<14} {r['genre']:<9} {r['difficulty']:<10} {r['tempo_bpm']:>5g} "
+              f"{r['tempo_factor']:>3g} {r['duration_s']:>6g} {r['n_hits']:>5}  {per}")
+    return 0
+
+
+def _song_summary(source: str, mapping: str | None, with_hits: bool) -> dict:
+    from dexdrummer.kit import DROPPED_CATEGORIES
+    from dexdrummer.music.library import is_midi_path, resolve_song
+    from dexdrummer.music.midi import read_midi
+
+    if not is_midi_path(source):
+        score = resolve_song(source, mapping)
+        info = {"name": score.name, "source": "library", "end_s": score.end_s,
+                "tempo_bpm": score.tempo_bpm, "dropped": {c: 0 for c in DROPPED_CATEGORIES}}
+    else:
+        read = read_midi(source, mapping)
+        score = read.score
+        info = {"name": score.name, "source": source, "end_s": read.end_s, "tempo_bpm": read.tempo_bpm,
+                "dropped": read.dropped, "format": read.format, "ticks_per_beat": read.ticks_per_beat}
+    info.update(first_hit_s=score.first_hit_s, n_hits=len(score), hits_per_piece=score.hits_per_piece())
+    if with_hits:
+        info["hits"] = [[h.time_s, h.piece, h.velocity] for h in score.hits]
+    return info
+
+
+def _cmd_song_info(args: argparse.Namespace) -> int:
+    info = _song_summary(args.song, args.mapping, args.hits)
+    if args.json:
+        print(json.dumps(info))
+        return 0
+    print(f"{info['name']}: {info['n_hits']} hits, {info['end_s']:.3f} s, {info['tempo_bpm']:.1f} BPM at the start")
+    print("  per piece: " + ", ".join(f"{p} {n}" for p, n in info["hits_per_piece"].items()))
+    print("  dropped:   " + ", ".join(f"{c} {n}" for c, n in info["dropped"].items()))
+    for t, piece, vel in info.get("hits", []):
+        print(f"  {t:9.4f}  {piece:<9} {vel:>3}")
+    return 0
+
+
+def _cmd_score_hits(args: argparse.Namespace) -> int:
+    from dexdrummer.music.library import resolve_song
+    from dexdrummer.music.metrics import match_hits
+
+    result = match_hits(resolve_song(args.reference, args.mapping), resolve_song(args.played, args.mapping),
+                        args.window)
+    if args.json:
+        print(json.dumps(result.to_dict()))
+        return 0
+    err = result.mean_abs_timing_error_s
+    print(f"F1 {result.f1:.3f}  precision {result.precision:.3f}  recall {result.recall:.3f}  "
+          f"({result.n_reference} reference, {result.n_played} played, window {result.window_s:g} s)"
+          + (f"  mean |timing error| {err * 1000:.1f} ms" if err is not None else ""))
+    for piece, r in result.per_piece.items():
+        print(f"  {piece:<9} F1 {r.f1:.3f}  P {r.precision:.3f}  R {r.recall:.3f}  "
+              f"({r.n_reference} ref, {r.n_played} played)")
+    return 0
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    from dexdrummer.music.library import get_song
+    from dexdrummer.music.midi import save_midi
+
+    spec = get_song(args.name)
+    score = spec.render() if args.tempo_factor is None else spec.performance(args.tempo_factor)
+    path = save_midi(score, args.out, args.mapping)
+    print(f"wrote {path} ({len(score)} hits, {score.end_s:.2f} s at {score.tempo_bpm:.1f} BPM)")
+    return 0
+
+
+# Jobs and benchmarks -----------------------------------------------------------------------------
+
+def _cmd_config(args: argparse.Namespace) -> int:
+    from dexdrummer.config import compose, to_yaml
+
+    print(to_yaml(compose(args.overrides)), end="")
+    return 0
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from dexdrummer.benchmarks import run_benchmark
+
+    return run_benchmark(args.stage, json_output=args.json, overrides=args.overrides)
+
+
+# Parser ------------------------------------------------------------------------------------------
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with usage errors on one line and the project's exit status."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="dexdrummer", description="Simulated robots that learn to drum.")
+    parser.add_argument("-v", "--verbose", action="store_true", help="debug logging")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser, metavar="COMMAND")
+
+    def add(name: str, func: Callable[[argparse.Namespace], int], help_text: str) -> argparse.ArgumentParser:
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        p.set_defaults(func=func)
+        return p
+
+    p = add("songs", _cmd_songs, "list the built-in songs")
+    p.add_argument("--json", action="store_true")
+
+    p = add("song-info", _cmd_song_info, "describe a MIDI file or built-in song")
+    p.add_argument("song", metavar="PATH_OR_NAME")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--hits", action="store_true", help="list every hit")
+    p.add_argument("--mapping", default=None, help="note mapping: default, two_drum or a .yaml/.json file")
+
+    p = add("score-hits", _cmd_score_hits, "hit F1 of a played MIDI file against a reference")
+    p.add_argument("reference", metavar="REFERENCE")
+    p.add_argument("played", metavar="PLAYED")
+    p.add_argument("--window", type=float, default=0.05, metavar="S", help="matching window (default 0.05 s)")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--mapping", default=None)
+
+    p = add("export", _cmd_export, "write a built-in song as a MIDI file")
+    p.add_argument("name", metavar="NAME")
+    p.add_argument("out", metavar="OUT.mid")
+    p.add_argument("--tempo-factor", type=float, default=None,
+                   help="slow it down first (default: as written; 3 gives the paper's performance)")
+    p.add_argument("--mapping", default=None)
+
+    p = add("config", _cmd_config, "print the resolved hydra config for the given overrides")
+    p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
+
+    p = add("bench", _cmd_bench, "run a stage's benchmark")
+    p.add_argument("stage", choices=["music"])
+    p.add_argument("--json", action="store_true")
+    p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
+                        format="%(levelname)s %(name)s: %(message)s")
+    try:
+        return int(args.func(args) or 0)
+    except DexDrummerError as exc:
+        print(f"dexdrummer: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("dexdrummer: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:  # `dexdrummer songs | head`
+        return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
