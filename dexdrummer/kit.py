@@ -166,3 +166,83 @@ def get_mapping(name_or_path: str | Path | NoteMapping | None = None) -> NoteMap
     if Path(key).suffix in (".yaml", ".yml", ".json"):
         return load_mapping(key)
     raise MappingError(f"unknown mapping {key!r} (named: {', '.join(NAMED_MAPPINGS)}; or a .yaml/.json file)")
+
+
+# Kit layouts ---------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class PieceLayout:
+    """Where a piece stands and how big it is (world frame, metres).
+
+    Attributes:
+        position: centre of the playing surface.
+        normal: unit normal of the playing surface (tilted toward the robot).
+        strike_point: where a stick should land, on the surface.
+    """
+
+    piece: str
+    kind: str  # "drum" or "cymbal"
+    position: tuple[float, float, float]
+    radius: float
+    depth: float
+    tilt_deg: float
+    normal: tuple[float, float, float]
+    strike_point: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class KitLayout:
+    name: str
+    pieces: Mapping[str, PieceLayout]
+
+    @property
+    def piece_names(self) -> tuple[str, ...]:
+        """The pieces present, in the kit's canonical order."""
+        return tuple(p for p in PIECES if p in self.pieces)
+
+
+def _tilted_normal(position, tilt_deg: float) -> tuple[float, float, float]:
+    import math
+
+    toward = [-position[0], -position[1]]
+    norm = math.hypot(*toward) or 1.0
+    t = math.radians(tilt_deg)
+    return (math.sin(t) * toward[0] / norm, math.sin(t) * toward[1] / norm, math.cos(t))
+
+
+def load_kit_layout(name_or_path: str | Path) -> KitLayout:
+    """A kit layout from ``conf/kit/<name>.yaml`` or a YAML file."""
+    import yaml
+
+    path = Path(name_or_path)
+    if path.suffix not in (".yaml", ".yml"):
+        path = Path(__file__).resolve().parents[1] / "conf" / "kit" / f"{name_or_path}.yaml"
+    try:
+        data = yaml.safe_load(path.read_text())
+    except OSError:
+        raise MappingError(f"unknown kit layout {str(name_or_path)!r} (no {path})") from None
+    strike = float(data.get("strike", 0.3))
+    pieces = {}
+    for piece, spec in (data.get("pieces") or {}).items():
+        if piece not in PIECE_INDEX:
+            raise MappingError(f"{path}: unknown piece {piece!r}")
+        pos = tuple(float(v) for v in spec["position"])
+        kind = spec.get("kind", "drum")
+        if kind not in ("drum", "cymbal"):
+            raise MappingError(f"{path}: {piece} has unknown kind {kind!r}")
+        radius = float(spec["radius"])
+        tilt = float(spec.get("tilt_deg", 0.0))
+        normal = _tilted_normal(pos, tilt)
+        # The strike point lies toward the robot from the centre, in the tilted surface.
+        import numpy as np
+
+        n = np.asarray(normal)
+        toward = -np.asarray([pos[0], pos[1], 0.0])
+        toward = toward - (toward @ n) * n
+        toward /= np.linalg.norm(toward) or 1.0
+        sp = np.asarray(pos) + strike * radius * toward
+        pieces[piece] = PieceLayout(piece, kind, pos, radius, float(spec.get("depth", 0.01)), tilt, normal,
+                                    tuple(float(v) for v in sp))
+    if not pieces:
+        raise MappingError(f"{path}: a kit needs at least one piece")
+    return KitLayout(str(data.get("name", path.stem)), MappingProxyType(pieces))

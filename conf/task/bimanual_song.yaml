@@ -1,0 +1,29 @@
+# Two Pandas with DG-5F hands on the full seven-piece kit, playing a song (the paper's Fig. 5).
+name: bimanual_song
+n_hands: 2
+kit: full
+song: rock_easy
+tempo_factor: 3.0
+segment_start_s: 0.0
+segment_duration_s: null   # null: the whole song after the tempo factor
+mapping: default
+flam_window_s: 0.03
+lead_in_s: 0.5
+tail_s: 0.5
+lookahead: 5               # control steps of the stick plan in each observation
+control_timestep: 0.05     # 20 Hz policy
+pd_hz: 100                 # the joint PD's command rate: the 20 Hz command is interpolated over 5 updates
+pd_interpolate: true
+physics_timestep: 0.001    # 1 ms: what the grasp needs (shared/reference/grasp_probe.md)
+hit_window_s: 0.05
+debounce_s: 0.03
+grasp: matched
+grasp_mode: reactive       # reactive: the policy drives the fingers; fixed: frozen at the grasp
+stick_friction: 1.0
+terminate_on_drop: true
+drop_radius: 0.05
+pedestal_height: 0.6
+arm_spacing: 0.44
+variation:
+  stick_friction: 0.0      # half-width of a uniform variation per episode
+  gain_scale: 0.0

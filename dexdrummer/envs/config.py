@@ -1,0 +1,93 @@
+"""The stage's configuration: what ``conf/task/*.yaml`` holds, as a typed object."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields
+from typing import Any, Mapping
+
+from dexdrummer.config import ConfigError
+
+
+@dataclass(frozen=True)
+class VariationConfig:
+    """Half-widths of per-episode uniform variations (0 turns one off)."""
+
+    stick_friction: float = 0.0  # added to the friction coefficient
+    gain_scale: float = 0.0  # relative, on every servo's gains
+
+
+@dataclass(frozen=True)
+class TaskConfig:
+    name: str = "bimanual_song"
+    n_hands: int = 2
+    kit: str = "full"
+    song: str = "rock_easy"
+    tempo_factor: float = 3.0
+    segment_start_s: float = 0.0
+    segment_duration_s: float | None = None
+    mapping: str = "default"
+    flam_window_s: float = 0.03
+    lead_in_s: float = 0.5  # silence before the first beat, so the first hit can be reached
+    tail_s: float = 0.5  # time after the segment for the last strokes to land
+    lookahead: int = 5
+    control_timestep: float = 0.05
+    pd_hz: float = 100.0
+    pd_interpolate: bool = True
+    physics_timestep: float = 0.001
+    hit_window_s: float = 0.05
+    debounce_s: float = 0.03
+    grasp: str = "matched"
+    grasp_mode: str = "reactive"  # or "fixed": finger targets frozen at the settled grasp
+    stick_friction: float = 1.0
+    terminate_on_drop: bool = True
+    drop_radius: float = 0.05  # the stick counts as dropped beyond this from its settled place
+    pedestal_height: float = 0.6
+    arm_spacing: float = 0.44
+    variation: VariationConfig = field(default_factory=VariationConfig)
+
+    def __post_init__(self) -> None:
+        problems = []
+        if self.n_hands not in (1, 2):
+            problems.append(f"n_hands must be 1 or 2, not {self.n_hands}")
+        if self.grasp_mode not in ("reactive", "fixed"):
+            problems.append(f"grasp_mode must be 'reactive' or 'fixed', not {self.grasp_mode!r}")
+        if self.lookahead < 1:
+            problems.append(f"lookahead must be >= 1, not {self.lookahead}")
+        if not self.tempo_factor > 0:
+            problems.append(f"tempo_factor must be positive, not {self.tempo_factor}")
+        if self.physics_timestep <= 0 or self.control_timestep < self.physics_timestep:
+            problems.append("control_timestep must be at least physics_timestep, both positive")
+        else:
+            ratio = self.control_timestep / self.physics_timestep
+            if abs(ratio - round(ratio)) > 1e-6:
+                problems.append("control_timestep must be a whole number of physics steps")
+            pd_steps = 1.0 / (self.pd_hz * self.physics_timestep)
+            if abs(pd_steps - round(pd_steps)) > 1e-6 or round(ratio) % round(pd_steps):
+                problems.append("a PD update must be a whole number of physics steps within a control step")
+        if problems:
+            raise ConfigError("task: " + "; ".join(problems))
+
+    @property
+    def n_substeps(self) -> int:
+        return int(round(self.control_timestep / self.physics_timestep))
+
+    @property
+    def pd_substeps(self) -> int:
+        return int(round(1.0 / (self.pd_hz * self.physics_timestep)))
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> "TaskConfig":
+        data = dict(data)
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ConfigError(f"task: unknown keys {unknown}")
+        if isinstance(data.get("variation"), Mapping):
+            try:
+                data["variation"] = VariationConfig(**data["variation"])
+            except TypeError as exc:
+                raise ConfigError(f"task.variation: {exc}") from None
+        try:
+            return cls(**data)
+        except TypeError as exc:
+            raise ConfigError(f"task: {exc}") from None

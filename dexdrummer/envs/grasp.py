@@ -1,0 +1,93 @@
+"""The stick grasp: its design, and the settle sequence that makes it hold.
+
+The sequence is the grasp probe's (shared/reference/grasp_probe.md, round two):
+hold the stick fixed with a stiff weld while the fingers close with a bounded
+squeeze; release it; wait until it is still in the palm frame; take that pose as
+the reference; relock the flexion servos stiffer with the settled squeeze kept.
+It runs once per model, and every episode starts from the settled state.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from dexdrummer.envs.models import dg5f
+
+CONF_DIR = Path(__file__).resolve().parents[2] / "conf" / "grasp"
+
+
+@dataclass(frozen=True)
+class GraspSpec:
+    """A right-hand grasp; ``mirrored()`` gives the left hand's."""
+
+    hand_qpos: np.ndarray  # (20,) in dg5f.JOINT_NAMES order
+    fulcrum_in_palm: np.ndarray  # (3,)
+    axis_in_palm: np.ndarray  # (3,) unit, butt to tip
+    squeeze_rad: float = 0.6
+    close_s: float = 0.6
+    settle_max_s: float = 1.5
+    still_speed: float = 0.002
+    still_angular: float = 0.05
+    still_window_s: float = 0.1
+    relock_kp: float = 50.0
+    relock_force_scale: float = 1.5
+    held_radius: float = 0.02
+    name: str = "matched"
+
+    def mirrored(self) -> "GraspSpec":
+        flip = np.array([1.0, -1.0, 1.0])
+        return GraspSpec(**{**self.__dict__, "fulcrum_in_palm": self.fulcrum_in_palm * flip,
+                            "axis_in_palm": self.axis_in_palm * flip})
+
+    def stick_rotation_in_palm(self) -> np.ndarray:
+        """A rotation whose x axis is the stick axis (the stick is axisymmetric)."""
+        x = self.axis_in_palm / np.linalg.norm(self.axis_in_palm)
+        ref = np.array([0.0, 0.0, 1.0]) if abs(x[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+        z = ref - (ref @ x) * x
+        z /= np.linalg.norm(z)
+        return np.stack([x, np.cross(z, x), z], axis=1)
+
+
+def load_grasp(name: str = "matched") -> GraspSpec:
+    import yaml
+
+    path = Path(name) if str(name).endswith((".yaml", ".yml")) else CONF_DIR / f"{name}.yaml"
+    data = yaml.safe_load(path.read_text())
+    q = data.pop("hand_qpos")
+    missing = [n for n in dg5f.JOINT_NAMES if n not in q]
+    if missing:
+        raise ValueError(f"{path}: hand_qpos lacks joints {missing}")
+    return GraspSpec(hand_qpos=np.array([float(q[n]) for n in dg5f.JOINT_NAMES]),
+                     fulcrum_in_palm=np.asarray(data.pop("fulcrum_in_palm"), float),
+                     axis_in_palm=np.asarray(data.pop("axis_in_palm"), float), name=path.stem,
+                     **{k: float(v) for k, v in data.items()})
+
+
+FLEX_MASK = np.array([j.kind == "flex" for f in sorted(dg5f.FINGERS) for j in dg5f.FINGERS[f]])
+
+
+@dataclass
+class SettledGrasp:
+    """What settling left behind, per hand: the state every episode starts from."""
+
+    qpos: np.ndarray
+    qvel: np.ndarray
+    ctrl: np.ndarray
+    act: np.ndarray
+    hand_targets: np.ndarray  # (n_hands, 20): the relocked servo targets (the fixed grasp)
+    fulcrum_in_palm: np.ndarray  # (n_hands, 3): the reference for drift and "held"
+    tip_in_palm: np.ndarray  # (n_hands, 3)
+    stick_pose_in_palm: np.ndarray  # (n_hands, 4, 4): the grasp's relative pose, for the planner
+    settle_s: float
+    settle_move_m: np.ndarray = field(default_factory=lambda: np.zeros(1))
+
+
+def quat_from_matrix(R: np.ndarray) -> np.ndarray:
+    import mujoco
+
+    q = np.zeros(4)
+    mujoco.mju_mat2Quat(q, np.asarray(R, dtype=np.float64).reshape(9))
+    return q

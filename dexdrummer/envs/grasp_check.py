@@ -1,0 +1,109 @@
+"""Measuring the grasp: hold ratio and drift through scripted strikes.
+
+Each hand strokes the piece nearest its starting point at ``rate_hz`` for
+``duration_s`` of simulated time; the hand holds its settled grasp targets
+(through the action in reactive mode, frozen in fixed mode). A stick counts as
+held while its fulcrum stays within ``held_radius`` of where it settled in the
+palm frame and thumb and index touch it (grasp_probe.md, "What counts as held").
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass, replace
+
+import numpy as np
+
+from dexdrummer.envs.composer_env import make_composer_env
+from dexdrummer.envs.config import TaskConfig
+from dexdrummer.envs.scripted import SERVO_LAG_S, plan_stroke, stroke_targets
+
+RAMP_S = 1.0  # from the starting pose to the top of the first stroke
+
+
+@dataclass
+class GraspReport:
+    task: str
+    grasp_mode: str
+    duration_s: float
+    rate_hz: float
+    hold_ratio: list[float]
+    max_drift_mm: list[float]
+    final_drift_mm: list[float]
+    strikes: int
+    hits: list[int]
+    single_hit_strikes: list[int]
+    impact_speed_mean: list[float]
+    impact_speed_range: list[list[float]]
+    settle_s: float
+    settle_move_mm: list[float]
+    wall_s: float
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def check_grasp(cfg: TaskConfig, duration_s: float = 20.0, rate_hz: float = 2.0, lift: float = 0.06,
+                press: float = 0.01, seed: int = 0, record=None) -> GraspReport:
+    """Runs the strike script and measures the grasp (see the module docstring)."""
+    # The song only sets the episode's length here: stretch it to cover the strikes.
+    cfg = replace(cfg, terminate_on_drop=False, lead_in_s=0.0,
+                  tail_s=max(duration_s + 0.1 - _song_length(cfg), 0.0))
+    env = make_composer_env(cfg, seed=seed)
+    env.reset()
+    task, physics = env.task, env.physics
+    start = task.settled.qpos[task._arm_joint_qadr]
+    pieces = [_nearest_piece(task, physics, h) for h in range(task.n_hands)]
+    strokes = [plan_stroke(task, physics, h, pieces[h], lift=lift, press=press) for h in range(task.n_hands)]
+    hold = task.hold_action().reshape(task.n_hands, -1)
+    n_steps = int(round(duration_s / cfg.control_timestep))
+    held = np.zeros((n_steps, task.n_hands), dtype=bool)
+    drift = np.zeros((n_steps, task.n_hands))
+    t0 = time.perf_counter()
+    for k in range(n_steps):
+        t = (k + 1) * cfg.control_timestep
+        action = hold.copy()
+        for h, stroke in enumerate(strokes):
+            if t < RAMP_S:
+                q = start[h] + (stroke.q_top - start[h]) * t / RAMP_S
+            else:  # strokes start at the top (a quarter period in) and strike every 1/rate
+                q = stroke_targets(stroke, np.array([t - RAMP_S + 0.5 / rate_hz]), rate_hz, SERVO_LAG_S * 0.8)[0]
+            action[h, :7] = task.normalise_arm(q[None])[0] if task.n_hands == 1 else task.normalise_arm(
+                np.where(np.arange(task.n_hands)[:, None] == h, q, 0.0))[h]
+        env.step(action.reshape(-1))
+        held[k] = task.stick_held(physics)
+        drift[k] = task.fulcrum_drift(physics)
+        if record is not None:
+            record(k, env)
+    wall = time.perf_counter() - t0
+    strike_t = RAMP_S + (np.arange(int((duration_s - RAMP_S) * rate_hz)) + 0.5) / rate_hz
+    hits = task.played
+    singles, counts, speeds = [], [], []
+    for h in range(task.n_hands):
+        mine = [x for x in hits if x.hand == h and x.piece == pieces[h]]
+        counts.append(len(mine))
+        times = np.array([x.time_s for x in mine])
+        per = [int(np.sum(np.abs(times - s) < 0.5 / rate_hz)) for s in strike_t]
+        singles.append(int(sum(c == 1 for c in per)))
+        speeds.append([x.speed for x in mine] or [0.0])
+    s = task.settled
+    return GraspReport(
+        task=cfg.name, grasp_mode=cfg.grasp_mode, duration_s=duration_s, rate_hz=rate_hz,
+        hold_ratio=held.mean(axis=0).round(4).tolist(), max_drift_mm=(drift.max(axis=0) * 1000).round(2).tolist(),
+        final_drift_mm=(drift[-1] * 1000).round(2).tolist(), strikes=len(strike_t), hits=counts,
+        single_hit_strikes=singles, impact_speed_mean=[round(float(np.mean(v)), 3) for v in speeds],
+        impact_speed_range=[[round(float(min(v)), 3), round(float(max(v)), 3)] for v in speeds],
+        settle_s=round(s.settle_s, 3), settle_move_mm=(s.settle_move_m * 1000).round(1).tolist(), wall_s=round(wall, 2))
+
+
+def _song_length(cfg: TaskConfig) -> float:
+    from dexdrummer.envs.task import build_score
+    from dexdrummer.kit import load_kit_layout
+
+    return build_score(cfg, load_kit_layout(cfg.kit).piece_names)[0].end_s + cfg.tail_s
+
+
+def _nearest_piece(task, physics, hand: int) -> str:
+    tip = physics.data.site_xpos[task._tip_site[hand]]
+    return min(task.layout.piece_names,
+               key=lambda p: np.linalg.norm(np.asarray(task.layout.pieces[p].strike_point)[:2] - tip[:2]))

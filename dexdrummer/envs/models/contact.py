@@ -1,0 +1,35 @@
+"""Contact settings shared by the models: who touches whom, and how.
+
+Collision filtering is by bit masks, so that a contact exists only where it
+matters (the grasp, the strikes, the arm against the kit) and the hand's
+self-collisions are off, as the grasp probe recommends. Two geoms collide when
+``(contype1 & conaffinity2) or (contype2 & conaffinity1)``.
+"""
+
+STICK_BIT = 1
+HAND_BIT = 2
+KIT_BIT = 4
+ARM_BIT = 8
+
+STICK = dict(contype=STICK_BIT, conaffinity=HAND_BIT | KIT_BIT)
+HAND = dict(contype=HAND_BIT, conaffinity=STICK_BIT)
+KIT = dict(contype=KIT_BIT, conaffinity=STICK_BIT | ARM_BIT)
+ARM = dict(contype=ARM_BIT, conaffinity=KIT_BIT)
+VISUAL = dict(contype=0, conaffinity=0, group=1)
+# The contact curriculum turns stick-kit contact off by clearing these bits at run time.
+STICK_NO_KIT = dict(contype=STICK_BIT, conaffinity=HAND_BIT)
+KIT_NO_STICK = dict(contype=KIT_BIT, conaffinity=ARM_BIT)
+
+# Hand-stick contacts (grasp_probe.md, round two): torsional and rolling friction against the
+# stick rolling out of the grip, stiff pads so it does not sink in.
+GRIP = dict(condim=6, friction=(1.0, 0.01, 0.005), solref=(0.002, 1.0), solimp=(0.99, 0.999, 0.001, 0.5, 2))
+# Drum heads (robot_specs.md section 4): about 4 ms of contact and a restitution near 0.6.
+# priority makes the head's settings win over the stick's in stick-head contacts.
+HEAD = dict(condim=3, friction=(0.6, 0.005, 0.0001), solref=(0.008, 0.16), solimp=(0.95, 0.99, 0.001),
+            priority=1)
+CYMBAL = dict(condim=3, friction=(0.4, 0.005, 0.0001), solref=(0.006, 0.3), solimp=(0.95, 0.99, 0.001),
+              priority=1)
+
+# Physics options of the recipe that held a stick through strikes.
+PHYSICS_OPTIONS = dict(timestep=0.001, integrator="implicitfast", cone="elliptic", noslip_iterations=5,
+                       impratio=1)

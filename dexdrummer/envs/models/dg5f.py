@@ -1,0 +1,197 @@
+"""Tesollo DG-5F, right and left, built procedurally (robot_specs.md section 2).
+
+20 hinge joints in the vendor's layout: the thumb with its swing, opposition
+roll and two flexions; index, middle and ring with ab/adduction and three
+flexions; the little finger with its palm fold, ab/flexion and two flexions.
+Capsule phalanges (radius 10 mm), flat pads on the thumb and index tips (the
+grasp probe found plain capsules let the thumb's proximal phalanx carry the
+load), touch sensors on every fingertip.
+
+Mount frame: +z from the wrist toward the fingertips, +x the palm normal (the
+pads' side), +y toward the thumb and index finger. The left hand mirrors the
+right in y: positions flip y, and hinge axes along x and z flip sign, so a
+joint angle means the same motion on both hands.
+
+Servos follow the grasp probe's recipe: position servos for the ab/adduction,
+thumb swing and roll and little-finger fold (kp 30, kv 0.3, +-3 N m); flexion
+servos start as a bounded squeeze (kp 20, kv 0.2, +-0.8 N m for thumb and index,
++-0.15 N m for the others) and are relocked stiffer once the grasp settles.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from dm_control import composer, mjcf
+
+from dexdrummer.envs.models import contact
+
+PALM_Z = 0.0738  # palm frame above the mount
+PHALANX_RADIUS = 0.010
+
+
+@dataclass(frozen=True)
+class JointSpec:
+    name: str  # rj_dg_<finger>_<joint>
+    axis: str  # "x", "y" or "z" in the mount frame convention
+    range: tuple[float, float]
+    pos: tuple[float, float, float]  # from the parent body (the palm for _1 joints)
+    link_to: tuple[float, float, float]  # where this link's capsule ends (the next joint or the tip)
+    mass: float
+    kind: str  # "flex" (a squeezing flexion) or "pose" (a stiff positioning joint)
+
+
+def _finger(f: int, knuckle, abd_range, mcp_range, masses=(0.053, 0.0362, 0.0362, 0.0266)):
+    return (
+        JointSpec(f"{f}_1", "x", abd_range, knuckle, (0.01765, 0, 0.0265), masses[0], "pose"),
+        JointSpec(f"{f}_2", "y", mcp_range, (0.01765, 0, 0.0265), (0, 0, 0.0388), masses[1], "flex"),
+        JointSpec(f"{f}_3", "y", (-1.571, 1.571), (0, 0, 0.0388), (0, 0, 0.0388), masses[2], "flex"),
+        JointSpec(f"{f}_4", "y", (-1.571, 1.571), (0, 0, 0.0388), (0, 0, 0.0255), masses[3], "flex"),
+    )
+
+
+FINGERS: dict[int, tuple[JointSpec, ...]] = {
+    1: (
+        JointSpec("1_1", "x", (-0.384, 1.344), (-0.0162, 0.019, 0.0128), (0.04195, 0, 0), 0.053, "pose"),
+        JointSpec("1_2", "z", (-2.705, 0.0), (0.04195, 0, 0), (0, 0.031, 0), 0.0362, "pose"),
+        JointSpec("1_3", "x", (-1.571, 1.571), (0, 0.031, 0), (0, 0.0388, 0), 0.0362, "flex"),
+        JointSpec("1_4", "x", (-1.571, 1.571), (0, 0.0388, 0), (0, 0.0363, 0), 0.0505, "flex"),
+    ),
+    2: _finger(2, (-0.0071, 0.027, 0.0661), (-0.541, 0.349), (0.0, 2.007)),
+    3: _finger(3, (-0.0071, 0.0025, 0.0701), (-0.436, 0.436), (0.0, 2.007)),
+    4: _finger(4, (-0.0071, -0.022, 0.0621), (-0.262, 0.559), (0.0, 1.920)),
+    5: (
+        JointSpec("5_1", "z", (0.0, 1.047), (0.0103, -0.0195, 0.0182), (0, -0.028, 0.0381), 0.053, "pose"),
+        JointSpec("5_2", "x", (-0.262, 1.571), (0, -0.028, 0.0381), (0, 0, 0.031), 0.0362, "flex"),
+        JointSpec("5_3", "y", (-1.571, 1.571), (0, 0, 0.031), (0, 0, 0.0388), 0.0362, "flex"),
+        JointSpec("5_4", "y", (-1.571, 1.571), (0, 0, 0.0388), (0, 0, 0.0363), 0.0505, "flex"),
+    ),
+}
+JOINT_NAMES: tuple[str, ...] = tuple(j.name for f in sorted(FINGERS) for j in FINGERS[f])
+N_JOINTS = len(JOINT_NAMES)  # 20
+FINGER_NAMES = {1: "thumb", 2: "index", 3: "middle", 4: "ring", 5: "little"}
+
+# Servo recipe (grasp_probe.md, round two).
+POSE_KP, POSE_KV, POSE_FORCE = 30.0, 0.3, 3.0
+FLEX_KP, FLEX_KV = 20.0, 0.2
+FLEX_FORCE = {1: 0.8, 2: 0.8, 3: 0.15, 4: 0.15, 5: 0.15}
+RELOCK_KP, RELOCK_FORCE_SCALE = 50.0, 1.5
+
+_AXES = {"x": np.array([1.0, 0, 0]), "y": np.array([0, 1.0, 0]), "z": np.array([0, 0, 1.0])}
+_MIRROR = np.array([1.0, -1.0, 1.0])
+
+
+def _pad(finger: int) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """Pad box (centre, half sizes) in the distal link's frame, 1 mm proud of the capsule."""
+    if finger == 1:  # the thumb flexes about x from +y toward +z: its pad faces +z
+        return (0.0, 0.022, PHALANX_RADIUS + 0.001 - 0.004), (0.011, 0.014, 0.004)
+    return (PHALANX_RADIUS + 0.001 - 0.004, 0.0, 0.013), (0.004, 0.011, 0.014)
+
+
+class DG5F(composer.Entity):
+    """A DG-5F hand. ``side`` is ``"right"`` or ``"left"`` (mirrored)."""
+
+    def _build(self, side: str = "right", name: str | None = None):
+        if side not in ("right", "left"):
+            raise ValueError(f"side must be 'right' or 'left', not {side!r}")
+        self.side = side
+        m = _MIRROR if side == "left" else np.ones(3)
+        axis_sign = np.array([-1.0, 1.0, -1.0]) if side == "left" else np.ones(3)
+        self._mjcf_root = mjcf.RootElement(model=name or f"dg5f_{side}")
+        self._mjcf_root.compiler.angle = "radian"
+        root = self._mjcf_root
+        root.default.joint.set_attributes(damping=0.05, armature=0.001)
+        grey, dark = (0.55, 0.57, 0.6, 1), (0.18, 0.18, 0.2, 1)
+
+        mount = root.worldbody.add("body", name="mount")
+        mount.add("inertial", pos=(0, 0, 0.006), mass=0.05, diaginertia=(2e-5, 2e-5, 3e-5))
+        mount.add("geom", name="mount_geom", type="cylinder", size=(0.031, 0.006), pos=(0, 0, 0.006),
+                  rgba=dark, **contact.VISUAL)
+        base = mount.add("body", name="base", pos=(0, 0, 0.004))
+        base.add("inertial", pos=(0, 0, 0.035), mass=0.3529, diaginertia=(3e-4, 3e-4, 2e-4))
+        base.add("geom", name="base_geom", type="cylinder", size=(0.035, 0.035), pos=(0, 0, 0.035),
+                 rgba=dark, **contact.VISUAL)
+        palm = base.add("body", name="palm", pos=(0, 0, PALM_Z - 0.004))
+        palm.add("inertial", pos=(-0.005, 0, 0.03), mass=0.5578, diaginertia=(8e-4, 6e-4, 5e-4))
+        palm.add("geom", name="palm_geom", type="box", size=(0.032, 0.041, 0.038),
+                 pos=(-0.0045, 0.00175 * m[1], 0.03), rgba=grey, **contact.HAND, **contact.GRIP)
+        self._palm = palm
+        self._palm_site = palm.add("site", name="palm_centre", pos=(0.028, 0, 0.04), size=(0.005,), group=3)
+
+        self._joints, self._actuators, self._tips, self._pads, self._touch = [], [], {}, {}, {}
+        self._flex_actuators, self._bodies = [], {}
+        for f in sorted(FINGERS):
+            parent = palm
+            for k, spec in enumerate(FINGERS[f]):
+                body = parent.add("body", name=f"link_{spec.name}", pos=tuple(np.asarray(spec.pos) * m))
+                body.add("inertial", pos=tuple(np.asarray(spec.link_to) * m / 2), mass=spec.mass,
+                         diaginertia=(1e-5, 1e-5, 1e-5))
+                joint = body.add("joint", name=f"rj_dg_{spec.name}", type="hinge",
+                                 axis=tuple(_AXES[spec.axis] * axis_sign), range=spec.range, limited=True)
+                body.add("geom", name=f"geom_{spec.name}", type="capsule",
+                         fromto=(0, 0, 0, *(np.asarray(spec.link_to) * m)), size=(PHALANX_RADIUS,),
+                         rgba=grey if k < 3 else dark, **contact.HAND, **contact.GRIP)
+                self._joints.append(joint)
+                self._bodies[spec.name] = body
+                if spec.kind == "flex":
+                    kp, kv, force = FLEX_KP, FLEX_KV, FLEX_FORCE[f]
+                else:
+                    kp, kv, force = POSE_KP, POSE_KV, POSE_FORCE
+                act = root.actuator.add("general", name=f"act_{spec.name}", joint=joint, biastype="affine",
+                                        gainprm=(kp,), biasprm=(0, -kp, -kv), ctrlrange=spec.range,
+                                        ctrllimited=True, forcerange=(-force, force), forcelimited=True)
+                self._actuators.append(act)
+                if spec.kind == "flex":
+                    self._flex_actuators.append(act)
+                parent = body
+            tip = np.asarray(FINGERS[f][-1].link_to) * m
+            self._tips[f] = parent.add("site", name=f"tip_{f}", pos=tuple(tip), size=(0.006,), group=3)
+            if f in (1, 2):
+                centre, half = _pad(f)
+                self._pads[f] = parent.add("geom", name=f"pad_{f}", type="box", size=half,
+                                           pos=tuple(np.asarray(centre) * m), rgba=(0.1, 0.1, 0.1, 1),
+                                           **contact.HAND, **contact.GRIP)
+            # Touch sensing over the distal link (the pad and the capsule's end).
+            zone = parent.add("site", name=f"touch_{f}", type="capsule", group=4,
+                              fromto=(0, 0, 0, *tuple(tip)), size=(PHALANX_RADIUS + 0.003,))
+            self._touch[f] = root.sensor.add("touch", name=f"touch_{f}", site=zone)
+
+    @property
+    def mjcf_model(self):
+        return self._mjcf_root
+
+    @property
+    def joints(self):
+        return tuple(self._joints)
+
+    @property
+    def actuators(self):
+        return tuple(self._actuators)
+
+    @property
+    def flex_actuators(self):
+        return tuple(self._flex_actuators)
+
+    @property
+    def palm(self):
+        return self._palm
+
+    @property
+    def palm_site(self):
+        return self._palm_site
+
+    def tip_site(self, finger: int):
+        return self._tips[finger]
+
+    def body(self, joint_name: str):
+        """The link moved by ``rj_dg_<joint_name>``, e.g. ``body("2_3")`` (index middle phalanx)."""
+        return self._bodies[joint_name]
+
+    @property
+    def touch_sensors(self):
+        return tuple(self._touch[f] for f in sorted(self._touch))
+
+    @property
+    def pads(self):
+        return dict(self._pads)

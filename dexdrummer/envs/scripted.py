@@ -1,0 +1,83 @@
+"""Scripted strokes: arm motions that drive a stick through a strike point.
+
+A stroke runs between two arm poses found by inverse kinematics: the stick tip
+``lift`` above a piece's strike point and ``press`` below its surface. The arm
+target follows ``bottom + |sin(pi f t)| (top - bottom)``, which reverses sharply at
+the surface, the stroke shape that gave exactly one contact per strike in the
+grasp probe. Used to measure the grasp and hit detection, and as the simplest
+open-loop player.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from dexdrummer.envs.ik import AxisTarget, solve_site_ik
+from dexdrummer.envs.models.panda import KP as PANDA_KP
+from dexdrummer.envs.models.panda import KV as PANDA_KV
+
+SERVO_LAG_S = float(np.median(PANDA_KV / PANDA_KP))  # 0.1 s: the first-order lag of the arm servos
+from dexdrummer.envs.task import SongTask
+
+
+@dataclass(frozen=True)
+class Stroke:
+    hand: int
+    piece: str
+    q_top: np.ndarray  # (7,)
+    q_bottom: np.ndarray  # (7,)
+
+
+def plan_stroke(task: SongTask, physics, hand: int, piece: str, lift: float = 0.12, press: float = 0.01,
+                pitch_deg: float = 25.0) -> Stroke:
+    """Arm poses with the real (settled) stick tip above and just below the piece's surface."""
+    m = physics.model.ptr
+    d = mujoco.MjData(m)
+    d.qpos[:] = task.settled.qpos
+    mujoco.mj_kinematics(m, d)
+    layout = task.layout.pieces[piece]
+    joint_ids = physics.bind(task.arms[hand].joints).element_id
+    # The grasp sites ride on the palm at the settled stick's tip and fulcrum (the stick itself is
+    # a free body, which arm joints do not move kinematically).
+    tip_site = int(task._grasp_tip_site[hand])
+    fulcrum_site = int(task._grasp_fulcrum_site[hand])
+    palm_site = int(task._palm_site[hand])
+    point = np.asarray(layout.strike_point)
+    normal = np.asarray(layout.normal)
+    base = np.array([0.0, (-1 if hand == 0 else 1) * task.cfg.arm_spacing / 2])
+    forward = np.r_[point[:2] - base, 0.0]
+    forward /= np.linalg.norm(forward)
+    pitch = np.radians(pitch_deg)
+    axis = np.cos(pitch) * forward - np.sin(pitch) * np.array([0, 0, 1.0])
+    axes = (AxisTarget(fulcrum_site, axis, 0.5, to_site=tip_site),
+            AxisTarget(palm_site, np.array([0.0, 0.35 if hand == 0 else -0.35, -1.0]), 0.15, axis=0))
+    # The tip site is the bead's centre: the bead's surface touches the head one radius earlier.
+    from dexdrummer.envs.models.drumstick import BEAD_RADIUS
+
+    rest = task.settled.qpos[task._arm_joint_qadr[hand]]
+    q_top, _ = solve_site_ik(m, d, joint_ids, tip_site, point + normal * (lift + BEAD_RADIUS), axes, rest_q=rest)
+    q_bottom, err = solve_site_ik(m, d, joint_ids, tip_site, point + normal * (BEAD_RADIUS - press), axes,
+                                  rest_q=q_top, restarts=0)
+    return Stroke(hand, piece, q_top, q_bottom)
+
+
+def stroke_targets(stroke: Stroke, t: np.ndarray, rate_hz: float = 2.0, lead_s: float = 0.0) -> np.ndarray:
+    """Arm targets ``(len(t), 7)`` for strokes at ``rate_hz``; the strikes fall at multiples of 1/rate.
+
+    ``lead_s`` adds ``lead_s`` times the stroke's velocity to the target. The Panda's servos are
+    overdamped (kv/kp = 0.1 s), so a joint follows its target like a first-order lag with that time
+    constant; this lead cancels it, so the arm tracks the stroke instead of a rounded, smaller one.
+    """
+    phase = np.pi * rate_hz * np.asarray(t, dtype=np.float64)
+    s = np.abs(np.sin(phase))
+    ds = np.pi * rate_hz * np.sign(np.sin(phase)) * np.cos(phase)
+    return stroke.q_bottom + (s + lead_s * ds)[:, None] * (stroke.q_top - stroke.q_bottom)
+
+
+def strike_times(duration_s: float, rate_hz: float = 2.0, start_s: float = 0.0) -> np.ndarray:
+    """When the commanded stroke reaches the bottom (after ``start_s``)."""
+    k = np.arange(1, int(np.floor((duration_s - start_s) * rate_hz)) + 1)
+    return start_s + k / rate_hz

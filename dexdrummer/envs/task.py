@@ -1,0 +1,665 @@
+"""``SongTask``: arms, hands, sticks and a kit playing a score, as a dm_control composer task.
+
+One task covers the three presets (``conf/task/``): the number of hands, the
+kit and the song are parameters. The task owns what composer leaves to it:
+the 100 Hz command interpolation, hit detection at every physics step, the grasp
+settle (once per model), the observations of the paper's Table II, and the
+privileged ``info`` quantities the reward transforms read.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import mujoco
+import numpy as np
+from dm_control import composer, mjcf
+from dm_control.composer import variation
+from dm_control.composer.observation import observable
+from dm_control.composer.variation import distributions
+
+from dexdrummer.envs import grasp as grasp_lib
+from dexdrummer.envs.config import TaskConfig
+from dexdrummer.envs.hits import HitDetector
+from dexdrummer.envs.ik import AxisTarget, solve_site_ik
+from dexdrummer.envs.models import contact, dg5f, drumstick, panda
+from dexdrummer.envs.models.arena import DrumStage
+from dexdrummer.envs.models.drum_kit import HIT_RGBA, DrumKit
+from dexdrummer.kit import PIECE_INDEX, PIECES, get_mapping, load_kit_layout
+from dexdrummer.music.library import resolve_song
+from dexdrummer.music.score import Score
+from dexdrummer.planning.placeholder import placeholder_plan
+from dexdrummer.planning.types import StickPlan
+
+log = logging.getLogger(__name__)
+
+HAND_NAMES = ("right", "left")
+LIGHT_S = 0.15  # how long a piece stays lit after a hit in renders
+START_REACH = (0.57, 0.055, 0.615)  # forward, inward of the arm's base, height (m): above the kit's snare
+START_HEIGHT = 0.12  # the stick tip starts this far above that point
+START_PITCH_DEG = 25.0  # and points down toward the kit by this much
+READY_Q = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.785])
+FINGERTIP_JOINTS = ("1_4", "2_4", "3_4", "4_4", "5_4")
+
+
+def build_score(cfg: TaskConfig, piece_names: tuple[str, ...]) -> tuple[Score, dict[str, int]]:
+    """The target score of an episode: the song slowed, cut, mapped, merged, after a lead-in."""
+    mapping = get_mapping(cfg.mapping)
+    score = resolve_song(cfg.song, mapping).stretch(cfg.tempo_factor)
+    score = score.segment(cfg.segment_start_s, cfg.segment_duration_s)
+    score = score.merge_flams(cfg.flam_window_s)
+    dropped: dict[str, int] = {}
+    for h in score:
+        if h.piece not in piece_names:
+            dropped[h.piece] = dropped.get(h.piece, 0) + 1
+    if dropped:
+        log.warning("kit %s has no %s: %d hits dropped", cfg.kit, ", ".join(dropped), sum(dropped.values()))
+    kept = Score.from_arrays([h.time_s + cfg.lead_in_s for h in score if h.piece in piece_names],
+                             [h.piece for h in score if h.piece in piece_names],
+                             [h.velocity for h in score if h.piece in piece_names],
+                             name=score.name, tempo_bpm=score.tempo_bpm, end_s=score.end_s + cfg.lead_in_s)
+    return kept, dropped
+
+
+class SongTask(composer.Task):
+    """Play a score on the kit with one or two arms."""
+
+    def __init__(self, cfg: TaskConfig):
+        self.cfg = cfg
+        self.n_hands = cfg.n_hands
+        self.layout = load_kit_layout(cfg.kit)
+        self.score, self.dropped_hits = build_score(cfg, self.layout.piece_names)
+        self.episode_s = self.score.end_s + cfg.tail_s
+        self.n_steps = int(np.ceil(self.episode_s / cfg.control_timestep))
+        self.grasp_spec = grasp_lib.load_grasp(cfg.grasp)
+
+        ys = [-cfg.arm_spacing / 2, cfg.arm_spacing / 2][: self.n_hands]
+        self._arena = DrumStage(pedestal_height=cfg.pedestal_height - 0.0, arm_y=ys)
+        self._arena.mjcf_model.option.set_attributes(**contact.PHYSICS_OPTIONS)
+        self._arena.mjcf_model.option.timestep = cfg.physics_timestep
+        self.kit = DrumKit(self.layout)
+        self._arena.attach(self.kit)
+        self.arms, self.hands, self.sticks, self._welds = [], [], [], []
+        for h in range(self.n_hands):
+            side = HAND_NAMES[h]
+            arm = panda.Panda(name=f"panda_{side}")
+            hand = dg5f.DG5F(side, name=f"hand_{side}")
+            spec = self.grasp_spec if side == "right" else self.grasp_spec.mirrored()
+            self._add_grasp_sites(hand, spec)
+            arm.flange.attach(hand.mjcf_model)
+            frame = self._arena.attach(arm)
+            frame.pos = (0.0, ys[h], cfg.pedestal_height)
+            stick = drumstick.Drumstick(name=f"stick_{side}", friction=cfg.stick_friction)
+            self._arena.add_free_entity(stick)
+            weld = self._arena.mjcf_model.equality.add(
+                "weld", name=f"hold_{side}", body1=hand.palm, body2=stick.body, solref=(0.002, 1.0), active=False)
+            self.arms.append(arm)
+            self.hands.append(hand)
+            self.sticks.append(stick)
+            self._welds.append(weld)
+        self._add_hand_cameras()
+
+        self._physics_variator = variation.PhysicsVariator()
+        self._friction_dist = (distributions.Uniform(-cfg.variation.stick_friction, cfg.variation.stick_friction)
+                               if cfg.variation.stick_friction > 0 else None)
+        self._gain_dist = (distributions.Uniform(1 - cfg.variation.gain_scale, 1 + cfg.variation.gain_scale)
+                           if cfg.variation.gain_scale > 0 else None)
+        self.set_timesteps(control_timestep=cfg.control_timestep, physics_timestep=cfg.physics_timestep)
+        self._task_observables = self._build_observables()
+        self._bound = False
+        self._settled: grasp_lib.SettledGrasp | None = None
+        self.plan: StickPlan | None = None
+        self.stick_kit_contact = True
+
+    # Model ---------------------------------------------------------------------------------------
+
+    @staticmethod
+    def _add_grasp_sites(hand: dg5f.DG5F, spec: grasp_lib.GraspSpec) -> None:
+        """Sites at the designed stick fulcrum and tip, for the starting-pose IK."""
+        f = spec.fulcrum_in_palm
+        tip = f + spec.axis_in_palm / np.linalg.norm(spec.axis_in_palm) * drumstick.TIP_X
+        hand.palm.add("site", name="grasp_fulcrum", pos=tuple(f), size=(0.004,), group=4)
+        hand.palm.add("site", name="grasp_tip", pos=tuple(tip), size=(0.004,), group=4)
+
+    def _add_hand_cameras(self) -> None:
+        from dexdrummer.envs.models.arena import look_at
+
+        for hand, side in zip(self.hands, HAND_NAMES):
+            eye = np.array([0.30, 0.14 if side == "right" else -0.14, 0.02])
+            target = np.array([0.06, 0.03 if side == "right" else -0.03, 0.06])
+            hand.palm.add("camera", name="closeup", pos=tuple(eye), xyaxes=look_at(eye, target, (0, 0, 1)), fovy=55)
+
+    @property
+    def root_entity(self):
+        return self._arena
+
+    @property
+    def task_observables(self):
+        return self._task_observables
+
+    def camera_names(self) -> list[str]:
+        return ["front", "overhead", "side", "behind"] + [f"hand_{s}/closeup" for s in HAND_NAMES[: self.n_hands]]
+
+    # Binding (once per compiled physics: composer's bind per step is a known cost) -------------
+
+    def _bind(self, physics) -> None:
+        m = physics.model
+        self._arm_joint_qadr = np.array([[m.jnt_qposadr[physics.bind(j).element_id] for j in a.joints]
+                                         for a in self.arms])
+        self._arm_joint_dadr = np.array([[m.jnt_dofadr[physics.bind(j).element_id] for j in a.joints]
+                                         for a in self.arms])
+        self._hand_joint_qadr = np.array([[m.jnt_qposadr[physics.bind(j).element_id] for j in h.joints]
+                                          for h in self.hands])
+        self._arm_act = np.array([physics.bind(a.actuators).element_id for a in self.arms])
+        self._hand_act = np.array([physics.bind(h.actuators).element_id for h in self.hands])
+        self._arm_range = np.array([m.actuator_ctrlrange[ids] for ids in self._arm_act])
+        self._hand_range = np.array([m.actuator_ctrlrange[ids] for ids in self._hand_act])
+        self._tip_site = np.array([physics.bind(s.tip).element_id for s in self.sticks])
+        self._tail_site = np.array([physics.bind(s.tail).element_id for s in self.sticks])
+        self._fulcrum_site = np.array([physics.bind(s.fulcrum).element_id for s in self.sticks])
+        self._stick_body = np.array([physics.bind(s.body).element_id for s in self.sticks])
+        # A free entity's joint sits on its attachment frame, not on the stick body inside it.
+        self._stick_qadr = np.array([m.jnt_qposadr[physics.bind(mjcf.get_frame_freejoint(s.mjcf_model)).element_id]
+                                     for s in self.sticks])
+        self._stick_geoms = [physics.bind(s.geoms).element_id for s in self.sticks]
+        self._palm_body = np.array([physics.bind(h.palm).element_id for h in self.hands])
+        self._thumb_site = np.array([physics.bind(h.tip_site(1)).element_id for h in self.hands])
+        self._index_site = np.array([physics.bind(h.tip_site(2)).element_id for h in self.hands])
+        self._grasp_tip_site = np.array([m.name2id(f"panda_{s}/hand_{s}/grasp_tip", "site")
+                                         for s in HAND_NAMES[: self.n_hands]])
+        self._grasp_fulcrum_site = np.array([m.name2id(f"panda_{s}/hand_{s}/grasp_fulcrum", "site")
+                                             for s in HAND_NAMES[: self.n_hands]])
+        self._palm_site = np.array([physics.bind(h.palm_site).element_id for h in self.hands])
+        self._weld_ids = np.array([physics.bind(w).element_id for w in self._welds])
+        self._surface_geom = {p: physics.bind(g).element_id for p, g in self.kit.surfaces.items()}
+        self._light_geom = {p: physics.bind(g).element_id for p, g in self.kit.lights.items()}
+        self._stick_geom_ids = np.concatenate(self._stick_geoms)
+        self._kit_geom_ids = np.array(list(self._surface_geom.values()))
+        # Which hand geom belongs to which finger, for fingertip contacts and "thumb and index touching".
+        self._finger_of_geom = np.full(m.ngeom, -1, dtype=np.int64)
+        self._hand_of_geom = np.full(m.ngeom, -1, dtype=np.int64)
+        for h, hand in enumerate(self.hands):
+            for f in range(1, 6):
+                body = physics.bind(hand.body(f"{f}_4")).element_id
+                for g in np.flatnonzero(m.geom_bodyid == body):
+                    self._finger_of_geom[g] = f - 1
+                    self._hand_of_geom[g] = h
+            for name in ("2_3",):  # the index's middle phalanx carries the fulcrum in this grip
+                body = physics.bind(hand.body(name)).element_id
+                for g in np.flatnonzero(m.geom_bodyid == body):
+                    self._finger_of_geom[g] = 1
+                    self._hand_of_geom[g] = h
+        self._stick_hand_of_geom = np.full(m.ngeom, -1, dtype=np.int64)
+        for h, geoms in enumerate(self._stick_geoms):
+            self._stick_hand_of_geom[geoms] = h
+        self._hits = HitDetector(m.ptr, self._stick_geoms, self._stick_body, self._surface_geom, self.cfg.debounce_s)
+        self._nominal_gain = m.actuator_gainprm[:, 0].copy()
+        self._nominal_bias = m.actuator_biasprm[:, :3].copy()
+        self._nominal_friction = m.geom_friction[self._stick_geom_ids, 0].copy()
+        self._bound = True
+
+    # Settling the grasp --------------------------------------------------------------------------
+
+    def _start_pose(self, physics) -> np.ndarray:
+        """Arm joint angles that put each stick above its home strike point."""
+        m, d = physics.model.ptr, physics.data.ptr
+        q_start = np.zeros((self.n_hands, 7))
+        homes = self._home_points()
+        for h, (arm, hand) in enumerate(zip(self.arms, self.hands)):
+            joint_ids = physics.bind(arm.joints).element_id
+            d.qpos[m.jnt_qposadr[joint_ids]] = READY_Q
+            tip_site, fulcrum_site = int(self._grasp_tip_site[h]), int(self._grasp_fulcrum_site[h])
+            target = homes[h] + np.array([0.0, 0.0, START_HEIGHT])
+            base = np.array([0.0, (-1 if h == 0 else 1) * self.cfg.arm_spacing / 2])
+            forward = np.r_[target[:2] - base, 0.0]
+            forward /= np.linalg.norm(forward)
+            pitch = np.radians(START_PITCH_DEG)
+            axis = np.cos(pitch) * forward + np.array([0, 0, -np.sin(pitch)])
+            palm_site = int(self._palm_site[h])
+            axes = (AxisTarget(fulcrum_site, axis, 0.5, to_site=tip_site),
+                    # a drummer's palm faces down and a little inward
+                    AxisTarget(palm_site, np.array([0.0, 0.35 if h == 0 else -0.35, -1.0]), 0.15, axis=0))
+            q, err = solve_site_ik(m, d, joint_ids, tip_site, target, axes, rest_q=READY_Q)
+            if err > 0.02:
+                log.warning("starting pose of the %s hand is %.0f mm from its target", HAND_NAMES[h], err * 1000)
+            q_start[h] = q
+        return q_start
+
+    def _home_points(self) -> np.ndarray:
+        """Where each stick tip starts (below ``START_HEIGHT``): the same place relative to each
+        arm's base in every task, so the grasp settles under the same pull of gravity everywhere."""
+        points = []
+        for h in range(self.n_hands):
+            inward = 1.0 if h == 0 else -1.0  # the right arm (h = 0) stands at negative y
+            base_y = -inward * self.cfg.arm_spacing / 2
+            points.append([START_REACH[0], base_y + inward * START_REACH[1], START_REACH[2]])
+        return np.array(points)
+
+    def _settle(self, physics) -> grasp_lib.SettledGrasp:
+        """Close the fingers on welded sticks, release, wait until still, relock (grasp_probe.md)."""
+        m, d = physics.model, physics.data
+        spec_of = [self.grasp_spec if h == 0 else self.grasp_spec.mirrored() for h in range(self.n_hands)]
+        q_arm = self._start_pose(physics)
+        flex = grasp_lib.FLEX_MASK
+        for h in range(self.n_hands):
+            d.qpos[self._arm_joint_qadr[h]] = q_arm[h]
+            d.ctrl[self._arm_act[h]] = q_arm[h]
+            d.qpos[self._hand_joint_qadr[h]] = spec_of[h].hand_qpos
+            d.ctrl[self._hand_act[h]] = np.where(flex, spec_of[h].hand_qpos + spec_of[h].squeeze_rad,
+                                                 spec_of[h].hand_qpos)
+        mujoco.mj_kinematics(m.ptr, d.ptr)
+        for h in range(self.n_hands):
+            spec = spec_of[h]
+            P, R = d.xpos[self._palm_body[h]], d.xmat[self._palm_body[h]].reshape(3, 3)
+            R_stick = spec.stick_rotation_in_palm()
+            free_adr = self._stick_qadr[h]
+            d.qpos[free_adr:free_adr + 3] = P + R @ spec.fulcrum_in_palm
+            d.qpos[free_adr + 3:free_adr + 7] = grasp_lib.quat_from_matrix(R @ R_stick)
+            w = self._weld_ids[h]
+            m.eq_data[w, :] = 0.0
+            m.eq_data[w, 3:6] = spec.fulcrum_in_palm  # the stick frame in the palm frame
+            m.eq_data[w, 6:10] = grasp_lib.quat_from_matrix(R_stick)
+            m.eq_data[w, 10] = 1.0
+            d.eq_active[w] = 1
+        d.qvel[:] = 0.0
+        spec = spec_of[0]
+        self._set_stick_kit_contact(physics, False)  # nothing but the hand touches the sticks while settling
+        dt = m.opt.timestep
+        for _ in range(int(round(spec.close_s / dt))):
+            mujoco.mj_step(m.ptr, d.ptr)
+
+        d.eq_active[self._weld_ids] = 0
+        window = int(round(spec.still_window_s / dt))
+        still, prev = 0, self._stick_in_palm(d)
+        steps = 0
+        for steps in range(1, int(round(spec.settle_max_s / dt)) + 1):
+            mujoco.mj_step(m.ptr, d.ptr)
+            cur = self._stick_in_palm(d)
+            speed = np.linalg.norm(cur[:, :3] - prev[:, :3], axis=1) / dt
+            ang = np.linalg.norm(cur[:, 3:] - prev[:, 3:], axis=1) / dt  # tip direction change ~ rad/s
+            prev = cur
+            still = still + 1 if np.all(speed < spec.still_speed) and np.all(ang < spec.still_angular) else 0
+            if still >= window:
+                break
+        else:
+            log.warning("the grasp did not come to rest within %.1f s", spec.settle_max_s)
+        # Relock: stiff flexion servos whose target keeps the settled squeeze.
+        targets = np.zeros((self.n_hands, dg5f.N_JOINTS))
+        for h in range(self.n_hands):
+            acts = self._hand_act[h]
+            tau = d.actuator_force[acts]
+            q = d.qpos[self._hand_joint_qadr[h]]
+            kp = spec.relock_kp
+            for k in np.flatnonzero(flex):
+                a = acts[k]
+                m.actuator_gainprm[a, 0] = kp
+                m.actuator_biasprm[a, 1] = -kp
+                m.actuator_biasprm[a, 2] = -kp / 100.0
+                m.actuator_forcerange[a] *= spec.relock_force_scale
+            targets[h] = np.where(flex, q + tau / kp, d.ctrl[acts])
+            d.ctrl[acts] = targets[h]
+        self._set_stick_kit_contact(physics, True)
+        mujoco.mj_forward(m.ptr, d.ptr)
+        rel = self._stick_in_palm(d)
+        poses = np.zeros((self.n_hands, 4, 4))
+        for h in range(self.n_hands):
+            P, R = d.xpos[self._palm_body[h]], d.xmat[self._palm_body[h]].reshape(3, 3)
+            Rs = d.xmat[self._stick_body[h]].reshape(3, 3)
+            poses[h, :3, :3] = R.T @ Rs
+            poses[h, :3, 3] = R.T @ (d.xpos[self._stick_body[h]] - P)
+            poses[h, 3, 3] = 1.0
+        moved = np.linalg.norm(rel[:, :3] - np.array([s.fulcrum_in_palm for s in spec_of]), axis=1)
+        settled = grasp_lib.SettledGrasp(
+            qpos=d.qpos.copy(), qvel=np.zeros_like(d.qvel), ctrl=d.ctrl.copy(), act=d.act.copy(),
+            hand_targets=targets, fulcrum_in_palm=rel[:, :3].copy(), tip_in_palm=self._tip_in_palm(d),
+            stick_pose_in_palm=poses, settle_s=float(spec.close_s + steps * dt), settle_move_m=moved)
+        log.info("grasp settled after %.2f s (stick moved %s mm while settling)", settled.settle_s,
+                 np.round(moved * 1000, 1).tolist())
+        # The grasp sites now mark where the settled stick's fulcrum and tip sit in each palm, so that
+        # inverse kinematics on the arm can place the real stick.
+        for h in range(self.n_hands):
+            m.site_pos[self._grasp_fulcrum_site[h]] = rel[h, :3]
+            m.site_pos[self._grasp_tip_site[h]] = settled.tip_in_palm[h]
+        self._settled_model_arrays = {"actuator_forcerange": m.actuator_forcerange.copy(),
+                                      "site_pos": m.site_pos.copy()}
+        self._relocked_gain = m.actuator_gainprm[:, 0].copy()
+        self._relocked_bias = m.actuator_biasprm[:, :3].copy()
+        return settled
+
+    def _stick_in_palm(self, d) -> np.ndarray:
+        """(n_hands, 6): fulcrum position and stick direction in each palm frame."""
+        out = np.zeros((self.n_hands, 6))
+        for h in range(self.n_hands):
+            P, R = d.xpos[self._palm_body[h]], d.xmat[self._palm_body[h]].reshape(3, 3)
+            out[h, :3] = R.T @ (d.site_xpos[self._fulcrum_site[h]] - P)
+            out[h, 3:] = R.T @ d.xmat[self._stick_body[h]].reshape(3, 3)[:, 0]
+        return out
+
+    def _tip_in_palm(self, d) -> np.ndarray:
+        out = np.zeros((self.n_hands, 3))
+        for h in range(self.n_hands):
+            P, R = d.xpos[self._palm_body[h]], d.xmat[self._palm_body[h]].reshape(3, 3)
+            out[h] = R.T @ (d.site_xpos[self._tip_site[h]] - P)
+        return out
+
+    @property
+    def settled(self) -> grasp_lib.SettledGrasp:
+        if self._settled is None:
+            raise RuntimeError("the grasp settles at the first episode: reset the environment first")
+        return self._settled
+
+    # Contact curriculum switch -------------------------------------------------------------------
+
+    def _set_stick_kit_contact(self, physics, enabled: bool) -> None:
+        m = physics.model
+        stick = contact.STICK if enabled else contact.STICK_NO_KIT
+        kit = contact.KIT if enabled else contact.KIT_NO_STICK
+        m.geom_conaffinity[self._stick_geom_ids] = stick["conaffinity"]
+        m.geom_conaffinity[self._kit_geom_ids] = kit["conaffinity"]
+
+    def set_stick_kit_contact(self, physics, enabled: bool) -> None:
+        """Turns stick-kit contact off or on at run time (the contact curriculum)."""
+        self.stick_kit_contact = bool(enabled)
+        if self._bound:
+            self._set_stick_kit_contact(physics, enabled)
+
+    # Episode -------------------------------------------------------------------------------------
+
+    def initialize_episode_mjcf(self, random_state):
+        pass
+
+    def after_compile(self, physics, random_state):
+        # Composer evaluates observables right after compiling, so bind, settle and plan here.
+        # The settled grasp depends only on the model, so a recompiled copy of the same model
+        # (composer compiles again at the first reset) reuses it.
+        self._bind(physics)
+        if self._settled is None or self._settled.qpos.shape != physics.data.qpos.shape:
+            self._settled = self._settle(physics)
+            self.plan = self._make_plan(physics)
+        else:
+            for name, value in self._settled_model_arrays.items():
+                getattr(physics.model, name)[:] = value
+        self.initialize_episode(physics, random_state)
+
+    def initialize_episode(self, physics, random_state):
+        s = self._settled
+        d, m = physics.data, physics.model
+        d.qpos[:] = s.qpos
+        d.qvel[:] = 0.0
+        d.act[:] = s.act
+        d.ctrl[:] = s.ctrl
+        d.time = 0.0
+        d.eq_active[self._weld_ids] = 0
+        scale = self._gain_dist(random_state=random_state) if self._gain_dist else 1.0
+        m.actuator_gainprm[:, 0] = self._relocked_gain * scale
+        m.actuator_biasprm[:, :3] = self._relocked_bias * scale
+        df = self._friction_dist(random_state=random_state) if self._friction_dist else 0.0
+        m.geom_friction[self._stick_geom_ids, 0] = np.maximum(self._nominal_friction + df, 0.05)
+        self._set_stick_kit_contact(physics, self.stick_kit_contact)
+        for piece, g in self._light_geom.items():
+            m.geom_rgba[g] = self.kit.base_rgba(piece)
+        self._lit_until = {p: -1.0 for p in self._light_geom}
+        self._hits.reset()
+        self._matched = np.zeros(len(self.score), dtype=bool)
+        self._target_t = self.score.times
+        self._target_p = self.score.piece_indices
+        self._step_hits: list = []
+        self._correct_this_step = 0
+        self._step = 0
+        self._substep = 0
+        self._cmd_prev = d.ctrl.copy()
+        self._cmd_next = d.ctrl.copy()
+        self._grasp_ok_steps = np.zeros(self.n_hands)
+        self.dropped = np.zeros(self.n_hands, dtype=bool)
+
+    def _make_plan(self, physics) -> StickPlan:
+        d = physics.data
+        tip = d.site_xpos[self._tip_site].copy()
+        tail = d.site_xpos[self._tail_site].copy()
+        return placeholder_plan(self.score, self.layout, self.n_hands, self.n_steps + self.cfg.lookahead + 1,
+                                self.cfg.control_timestep, tip, tail)
+
+    # Actions -------------------------------------------------------------------------------------
+
+    @property
+    def action_dim(self) -> int:
+        per_hand = 7 + (dg5f.N_JOINTS if self.cfg.grasp_mode == "reactive" else 0)
+        return per_hand * self.n_hands
+
+    def action_spec(self, physics):
+        from dm_env import specs
+
+        return specs.BoundedArray((self.action_dim,), np.float64, -1.0, 1.0, name="joint_targets")
+
+    def normalise_arm(self, q: np.ndarray) -> np.ndarray:
+        """Arm joint targets (n_hands, 7) in radians to actions in [-1, 1]."""
+        lo, hi = self._arm_range[..., 0], self._arm_range[..., 1]
+        return 2 * (np.asarray(q) - lo) / (hi - lo) - 1
+
+    def normalise_hand(self, q: np.ndarray) -> np.ndarray:
+        lo, hi = self._hand_range[..., 0], self._hand_range[..., 1]
+        return 2 * (np.asarray(q) - lo) / (hi - lo) - 1
+
+    def hold_action(self) -> np.ndarray:
+        """The action that holds the starting arm pose and the settled grasp."""
+        s = self.settled
+        arm = self.normalise_arm(s.qpos[self._arm_joint_qadr])
+        parts = [arm]
+        if self.cfg.grasp_mode == "reactive":
+            parts.append(self.normalise_hand(s.hand_targets))
+        return np.concatenate(parts, axis=1).reshape(-1)
+
+    def before_step(self, physics, action, random_state):
+        a = np.clip(np.asarray(action, dtype=np.float64).reshape(self.n_hands, -1), -1.0, 1.0)
+        target = physics.data.ctrl.copy()
+        lo, hi = self._arm_range[..., 0], self._arm_range[..., 1]
+        target_arm = lo + (a[:, :7] + 1) * 0.5 * (hi - lo)
+        for h in range(self.n_hands):
+            target[self._arm_act[h]] = target_arm[h]
+            if self.cfg.grasp_mode == "reactive":
+                hlo, hhi = self._hand_range[h, :, 0], self._hand_range[h, :, 1]
+                target[self._hand_act[h]] = hlo + (a[h, 7:] + 1) * 0.5 * (hhi - hlo)
+            else:
+                target[self._hand_act[h]] = self._settled.hand_targets[h]
+        self._cmd_prev = physics.data.ctrl.copy()
+        self._cmd_next = target
+        self._substep = 0
+        self._step_hits = []
+        self._correct_this_step = 0
+        t = physics.data.time
+        for piece, until in self._lit_until.items():
+            if 0 <= until < t:
+                physics.model.geom_rgba[self._light_geom[piece]] = self.kit.base_rgba(piece)
+                self._lit_until[piece] = -1.0
+
+    def before_substep(self, physics, action, random_state):
+        # The 20 Hz command reaches the servos through 100 Hz PD updates, interpolated or held.
+        pd = self.cfg.pd_substeps
+        if self._substep % pd == 0:
+            k = self._substep // pd + 1
+            n = self.cfg.n_substeps // pd
+            frac = k / n if self.cfg.pd_interpolate else 1.0
+            physics.data.ctrl[:] = self._cmd_prev + frac * (self._cmd_next - self._cmd_prev)
+        self._substep += 1
+
+    def after_substep(self, physics, random_state):
+        new = self._hits.update(physics.model.ptr, physics.data.ptr)
+        if new:
+            for hit in new:
+                self._step_hits.append(hit)
+                self._correct_this_step += self._match(hit)
+                g = self._light_geom.get(hit.piece)
+                if g is not None:
+                    physics.model.geom_rgba[g] = HIT_RGBA
+                    self._lit_until[hit.piece] = hit.time_s + LIGHT_S
+
+    def _match(self, hit) -> int:
+        """Online one-to-one matching against the score, for the drum-hit reward."""
+        p = PIECE_INDEX[hit.piece]
+        cand = np.flatnonzero((self._target_p == p) & ~self._matched
+                              & (np.abs(self._target_t - hit.time_s) <= self.cfg.hit_window_s))
+        if len(cand) == 0:
+            return 0
+        best = cand[np.argmin(np.abs(self._target_t[cand] - hit.time_s))]
+        self._matched[best] = True
+        return 1
+
+    def after_step(self, physics, random_state):
+        self._step += 1
+        held = self.stick_held(physics)
+        far = self.fulcrum_drift(physics) > self.cfg.drop_radius
+        self.dropped |= far
+        self._last_held = held
+
+    # Grasp state ---------------------------------------------------------------------------------
+
+    def fulcrum_drift(self, physics) -> np.ndarray:
+        """(n_hands,) distance of each fulcrum from where it settled, in the palm frame."""
+        rel = self._stick_in_palm(physics.data)
+        return np.linalg.norm(rel[:, :3] - self._settled.fulcrum_in_palm, axis=1)
+
+    def finger_contacts(self, physics) -> np.ndarray:
+        """(n_hands, 5) bool: which fingers (thumb..little) touch their stick at the distal link."""
+        d = physics.data
+        out = np.zeros((self.n_hands, 5), dtype=bool)
+        ncon = d.ncon
+        if ncon:
+            geoms = d.contact.geom[:ncon]
+            for a, b in ((0, 1), (1, 0)):
+                sh = self._stick_hand_of_geom[geoms[:, a]]
+                fh = self._hand_of_geom[geoms[:, b]]
+                f = self._finger_of_geom[geoms[:, b]]
+                ok = (sh >= 0) & (sh == fh) & (f >= 0)
+                out[sh[ok], f[ok]] = True
+        return out
+
+    def stick_held(self, physics) -> np.ndarray:
+        """Held: the fulcrum within ``held_radius`` of its settled place, thumb and index touching."""
+        touch = self.finger_contacts(physics)
+        return (self.fulcrum_drift(physics) <= self.grasp_spec.held_radius) & touch[:, 0] & touch[:, 1]
+
+    # Observations --------------------------------------------------------------------------------
+
+    def _build_observables(self):
+        L = self.cfg.lookahead
+
+        def arm_qpos(physics):
+            return physics.data.qpos[self._arm_joint_qadr].reshape(-1)
+
+        def hand_qpos(physics):
+            return physics.data.qpos[self._hand_joint_qadr].reshape(-1)
+
+        def stick_head_pos(physics):
+            return physics.data.site_xpos[self._tip_site].reshape(-1)
+
+        def stick_tail_pos(physics):
+            return physics.data.site_xpos[self._tail_site].reshape(-1)
+
+        def plan_stick_head(physics):
+            return self.plan.window(self._step, L)[0].reshape(-1)
+
+        def plan_stick_tail(physics):
+            return self.plan.window(self._step, L)[1].reshape(-1)
+
+        def stick_grasped(physics):
+            return self.stick_held(physics).astype(np.float64)
+
+        def prev_drum(physics):
+            return self._drum_one_hot(physics.data.time, previous=True)
+
+        def next_drum(physics):
+            return self._drum_one_hot(physics.data.time, previous=False)
+
+        def time_to_next_hit(physics):
+            t = physics.data.time
+            k = np.searchsorted(self._target_t, t, side="right")
+            return np.array([self._target_t[k] - t if k < len(self._target_t) else self.episode_s - t])
+
+        obs = {}
+        for name, fn in (("arm_qpos", arm_qpos), ("hand_qpos", hand_qpos), ("stick_head_pos", stick_head_pos),
+                         ("stick_tail_pos", stick_tail_pos), ("plan_stick_head", plan_stick_head),
+                         ("plan_stick_tail", plan_stick_tail), ("stick_grasped", stick_grasped),
+                         ("prev_drum", prev_drum), ("next_drum", next_drum),
+                         ("time_to_next_hit", time_to_next_hit)):
+            ob = observable.Generic(fn)
+            ob.enabled = True
+            obs[name] = ob
+        return obs
+
+    def observation_dims(self) -> dict[str, int]:
+        n, L = self.n_hands, self.cfg.lookahead
+        return {"arm_qpos": 7 * n, "hand_qpos": 20 * n, "stick_head_pos": 3 * n, "stick_tail_pos": 3 * n,
+                "plan_stick_head": 3 * n * L, "plan_stick_tail": 3 * n * L, "stick_grasped": n,
+                "prev_drum": 7, "next_drum": 7, "time_to_next_hit": 1}
+
+    def _drum_one_hot(self, t: float, previous: bool) -> np.ndarray:
+        """The piece(s) of the last target hit at or before ``t`` (or the next after it); simultaneous
+        hits set several entries."""
+        out = np.zeros(len(PIECES))
+        times = self._target_t
+        if previous:
+            k = np.searchsorted(times, t, side="right") - 1
+            if k >= 0:
+                out[self._target_p[np.isclose(times, times[k])]] = 1.0
+        else:
+            k = np.searchsorted(times, t, side="right")
+            if k < len(times):
+                out[self._target_p[np.isclose(times, times[k])]] = 1.0
+        return out
+
+    # Privileged info for the rewards -------------------------------------------------------------
+
+    def info(self, physics) -> dict[str, np.ndarray]:
+        d = physics.data
+        touch = self.finger_contacts(physics)
+        held = (self.fulcrum_drift(physics) <= self.grasp_spec.held_radius) & touch[:, 0] & touch[:, 1]
+        tip_ref, tail_ref = self.plan.window(self._step - 1, 1)
+        k_max = 2 * self.n_hands
+        step_hits = np.full((k_max, 4), -1.0)
+        for i, hit in enumerate(self._step_hits[:k_max]):
+            step_hits[i] = (hit.time_s, PIECE_INDEX[hit.piece], hit.hand, hit.velocity)
+        return {
+            "fingertip_contacts": touch.sum(axis=1).astype(np.int64),
+            "thumb_tip_pos": d.site_xpos[self._thumb_site].copy(),
+            "index_tip_pos": d.site_xpos[self._index_site].copy(),
+            "fulcrum_pos": d.site_xpos[self._fulcrum_site].copy(),
+            "arm_qfrc": d.actuator_force[self._arm_act].copy(),
+            "arm_qvel": d.qvel[self._arm_joint_dadr].copy(),
+            "stick_grasped": held,
+            "stick_tip_pos": d.site_xpos[self._tip_site].copy(),
+            "stick_tail_pos": d.site_xpos[self._tail_site].copy(),
+            "stick_tip_ref": tip_ref[:, 0].copy(),
+            "stick_tail_ref": tail_ref[:, 0].copy(),
+            "correct_hits": np.array([self._correct_this_step], dtype=np.int64),
+            "step_hits": step_hits,
+            "n_step_hits": np.array([len(self._step_hits)], dtype=np.int64),
+            "fulcrum_drift": self.fulcrum_drift(physics),
+        }
+
+    def info_shapes(self) -> dict[str, tuple[tuple[int, ...], type]]:
+        n = self.n_hands
+        f, i, b = np.float32, np.int64, bool
+        return {"fingertip_contacts": ((n,), i), "thumb_tip_pos": ((n, 3), f), "index_tip_pos": ((n, 3), f),
+                "fulcrum_pos": ((n, 3), f), "arm_qfrc": ((n, 7), f), "arm_qvel": ((n, 7), f),
+                "stick_grasped": ((n,), b), "stick_tip_pos": ((n, 3), f), "stick_tail_pos": ((n, 3), f),
+                "stick_tip_ref": ((n, 3), f), "stick_tail_ref": ((n, 3), f), "correct_hits": ((1,), i),
+                "step_hits": ((2 * n, 4), f), "n_step_hits": ((1,), i), "fulcrum_drift": ((n,), f)}
+
+    # Rewards and termination: rewards are TorchRL transforms (dexdrummer.rewards) -------------
+
+    def get_reward(self, physics):
+        return 0.0
+
+    def should_terminate_episode(self, physics):
+        return bool(self.cfg.terminate_on_drop and self.dropped.any())
+
+    def get_discount(self, physics):
+        return 0.0 if self.should_terminate_episode(physics) else 1.0
+
+    @property
+    def played(self):
+        """The hits detected so far this episode."""
+        return list(self._hits.hits)
+
+    def played_score(self) -> Score:
+        return self._hits.score(f"{self.score.name}_played", self.episode_s, self.score.tempo_bpm)
