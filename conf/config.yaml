@@ -1,6 +1,7 @@
 # DexDrummer's root config. Every job composes it; override any key on the command line:
 #   dexdrummer config song=funk_hard tempo_factor=2
 defaults:
+  - task: bimanual_song   # the stage: conf/task/{bimanual_song,unimanual_exercise,unimanual_two_drum}.yaml
   - _self_
 
 song: rock_easy        # a built-in name (`dexdrummer songs`) or a path to a MIDI file

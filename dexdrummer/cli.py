@@ -117,6 +117,87 @@ def _cmd_config(args: argparse.Namespace) -> int:
     return 0
 
 
+def _task_overrides(overrides: list[str]) -> tuple[list[str], dict[str, str]]:
+    """Splits ``task=NAME``/``task.KEY=V`` (hydra) from this command's own ``key=value`` options."""
+    hydra, own = [], {}
+    for o in overrides:
+        key, sep, value = o.partition("=")
+        if not sep:
+            from dexdrummer.config import ConfigError
+
+            raise ConfigError(f"expected KEY=VALUE, got {o!r}")
+        if key in ("out", "camera", "width", "height", "duration_s", "rate_hz", "grasp_mode"):
+            own[key] = value
+        else:
+            hydra.append(o)
+    return hydra, own
+
+
+def _cmd_env_info(args: argparse.Namespace) -> int:
+    from dexdrummer.envs.torchrl_env import load_task_config, make_env
+
+    hydra, _ = _task_overrides(args.overrides)
+    cfg = load_task_config(hydra)
+    env = make_env(cfg, seed=0)
+    obs = {k: list(env.observation_spec[k].shape) for k in env.base_env.task.observation_dims()}
+    info = {"task": cfg.name, "observation": obs, "observation_dim": int(env.observation_spec["observation"].shape[-1]),
+            "action_dim": int(env.action_spec.shape[-1]), "lookahead": cfg.lookahead,
+            "control_timestep": cfg.control_timestep, "physics_timestep": cfg.physics_timestep,
+            "info": {k: list(env.observation_spec["info", k].shape) for k in env.base_env.task.info_shapes()},
+            "episode_steps": env.base_env.task.n_steps}
+    if args.json:
+        print(json.dumps(info))
+    else:
+        print(f"{cfg.name}: observation {info['observation_dim']}, action {info['action_dim']}, "
+              f"{info['episode_steps']} steps of {cfg.control_timestep} s")
+        for k, shape in obs.items():
+            print(f"  {k:<18} {shape}")
+    return 0
+
+
+def _cmd_render_scene(args: argparse.Namespace) -> int:
+    from dexdrummer.envs.render import DEFAULT_VIEWS, render_views, write_png
+    from dexdrummer.envs.torchrl_env import load_task_config, make_env
+
+    hydra, own = _task_overrides(args.overrides)
+    out = own.get("out", "scene.png")
+    cfg = load_task_config(hydra)
+    env = make_env(cfg, seed=0, transforms=False)
+    env.reset()
+    task = env.task
+    cameras = own["camera"].split(",") if "camera" in own else list(DEFAULT_VIEWS) + [task.camera_names()[-1]]
+    unknown = [c for c in cameras if c not in task.camera_names()]
+    if unknown:
+        from dexdrummer.config import ConfigError
+
+        raise ConfigError(f"unknown camera {', '.join(unknown)} (cameras: {', '.join(task.camera_names())})")
+    image = render_views(env.physics, cameras, int(own.get("width", 640)), int(own.get("height", 480)))
+    path = write_png(image, out)
+    print(f"wrote {path} ({', '.join(cameras)})")
+    return 0
+
+
+def _cmd_grasp_check(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
+    from dexdrummer.envs.grasp_check import check_grasp
+    from dexdrummer.envs.torchrl_env import load_task_config
+
+    hydra, own = _task_overrides(args.overrides)
+    cfg = load_task_config(hydra)
+    modes = own.get("grasp_mode", "reactive,fixed").split(",")
+    reports = [check_grasp(replace(cfg, grasp_mode=mode), float(own.get("duration_s", 20.0)),
+                           float(own.get("rate_hz", 2.0))) for mode in modes]
+    if args.json:
+        print(json.dumps([r.to_dict() for r in reports]))
+        return 0
+    for r in reports:
+        print(f"{r.task} [{r.grasp_mode}] {r.duration_s:g} s of strikes at {r.rate_hz:g} Hz: hold ratio "
+              f"{r.hold_ratio}, max drift {r.max_drift_mm} mm, hits {r.hits} of {r.strikes} strikes "
+              f"({r.single_hit_strikes} with exactly one), impact speed {r.impact_speed_range} m/s")
+    return 0
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     from dexdrummer.benchmarks import run_benchmark
 
@@ -168,8 +249,20 @@ def build_parser() -> argparse.ArgumentParser:
     p = add("config", _cmd_config, "print the resolved hydra config for the given overrides")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
 
+    p = add("env-info", _cmd_env_info, "observation and action dimensions of a task (task=NAME ...)")
+    p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
+    p.add_argument("--json", action="store_true")
+
+    p = add("render-scene", _cmd_render_scene, "render the stage to a PNG (task=NAME out=FILE.png [camera=a,b])")
+    p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
+
+    p = add("grasp-check", _cmd_grasp_check,
+            "hold ratio and drift through scripted strikes (task=NAME [grasp_mode=reactive,fixed] [duration_s=20])")
+    p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
+    p.add_argument("--json", action="store_true")
+
     p = add("bench", _cmd_bench, "run a stage's benchmark")
-    p.add_argument("stage", choices=["music"])
+    p.add_argument("stage", choices=["music", "env"])
     p.add_argument("--json", action="store_true")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
     return parser
@@ -177,8 +270,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
+    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.WARNING,
                         format="%(levelname)s %(name)s: %(message)s")
+    logging.getLogger("dexdrummer").setLevel(logging.DEBUG if args.verbose else logging.INFO)
     try:
         return int(args.func(args) or 0)
     except DexDrummerError as exc:

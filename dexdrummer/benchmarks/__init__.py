@@ -6,7 +6,7 @@ import importlib
 import json
 from typing import Sequence
 
-STAGES = {"music": "dexdrummer.benchmarks.music"}
+STAGES = {"music": "dexdrummer.benchmarks.music", "env": "dexdrummer.benchmarks.env"}
 
 
 def run_benchmark(stage: str, json_output: bool = False, overrides: Sequence[str] = ()) -> int:

@@ -43,8 +43,8 @@ class GraspReport:
         return asdict(self)
 
 
-def check_grasp(cfg: TaskConfig, duration_s: float = 20.0, rate_hz: float = 2.0, lift: float = 0.06,
-                press: float = 0.01, seed: int = 0, record=None) -> GraspReport:
+def check_grasp(cfg: TaskConfig, duration_s: float = 20.0, rate_hz: float = 2.0, lift: float = 0.12,
+                press: float = 0.03, seed: int = 0, record=None) -> GraspReport:
     """Runs the strike script and measures the grasp (see the module docstring)."""
     # The song only sets the episode's length here: stretch it to cover the strikes.
     cfg = replace(cfg, terminate_on_drop=False, lead_in_s=0.0,
@@ -57,6 +57,9 @@ def check_grasp(cfg: TaskConfig, duration_s: float = 20.0, rate_hz: float = 2.0,
     strokes = [plan_stroke(task, physics, h, pieces[h], lift=lift, press=press) for h in range(task.n_hands)]
     hold = task.hold_action().reshape(task.n_hands, -1)
     n_steps = int(round(duration_s / cfg.control_timestep))
+    # The ramp to the top of the stroke may pass through a cymbal: the sticks reach the kit only
+    # once they are above it (the task's contact switch, as the curriculum uses it).
+    task.set_stick_kit_contact(physics, False)
     held = np.zeros((n_steps, task.n_hands), dtype=bool)
     drift = np.zeros((n_steps, task.n_hands))
     t0 = time.perf_counter()
@@ -70,6 +73,8 @@ def check_grasp(cfg: TaskConfig, duration_s: float = 20.0, rate_hz: float = 2.0,
                 q = stroke_targets(stroke, np.array([t - RAMP_S + 0.5 / rate_hz]), rate_hz, SERVO_LAG_S * 0.8)[0]
             action[h, :7] = task.normalise_arm(q[None])[0] if task.n_hands == 1 else task.normalise_arm(
                 np.where(np.arange(task.n_hands)[:, None] == h, q, 0.0))[h]
+        if t >= RAMP_S and not task.stick_kit_contact:
+            task.set_stick_kit_contact(physics, True)
         env.step(action.reshape(-1))
         held[k] = task.stick_held(physics)
         drift[k] = task.fulcrum_drift(physics)

@@ -47,7 +47,7 @@ class HitDetector:
     """
 
     def __init__(self, model, stick_geoms, stick_bodies, surface_geoms: dict[str, int],
-                 debounce_s: float = DEFAULT_DEBOUNCE_S):
+                 debounce_s: float = DEFAULT_DEBOUNCE_S, contact_sensors: np.ndarray | None = None):
         self.debounce_s = debounce_s
         self.n_hands = len(stick_geoms)
         self._stick_of = np.full(model.ngeom, -1, dtype=np.int64)
@@ -56,13 +56,21 @@ class HitDetector:
         self._piece_of = np.full(model.ngeom, -1, dtype=np.int64)
         for piece, gid in surface_geoms.items():
             self._piece_of[gid] = PIECES.index(piece)
+        # Bit 1: a stick geom, bit 2: a playing surface. A stick-surface contact has both bits.
+        self._role = ((self._stick_of >= 0).astype(np.int8) | ((self._piece_of >= 0).astype(np.int8) << 1))
         self._stick_bodies = np.asarray(stick_bodies)
+        # Optional MuJoCo contact sensors (one per stick and surface, data="found"): reading them
+        # is far cheaper than scanning the contact list at every physics step.
+        self._sensors = None if contact_sensors is None else np.asarray(contact_sensors).reshape(-1)
+        if self._sensors is not None and np.all(np.diff(self._sensors) == 1):
+            self._sensors = slice(int(self._sensors[0]), int(self._sensors[-1]) + 1)  # a view, not a copy
         self._vel = np.zeros(6)
         self.reset()
 
     def reset(self) -> None:
         self._touching = np.zeros((self.n_hands, len(PIECES)), dtype=bool)
         self._last_contact = np.full((self.n_hands, len(PIECES)), -np.inf)
+        self._any_touching = False
         self.hits: list[DetectedHit] = []
 
     def touching(self) -> np.ndarray:
@@ -71,28 +79,38 @@ class HitDetector:
 
     def update(self, model, data) -> list[DetectedHit]:
         """Call after every physics step; returns the hits that began in it."""
+        # The common case, on the hot path at every physics step: no stick touches any surface.
+        if self._sensors is not None:
+            quiet = not data.sensordata[self._sensors].any()
+            geoms = None if quiet else data.contact.geom[:data.ncon]
+        else:
+            geoms = data.contact.geom[:data.ncon] if data.ncon else None
+            quiet = geoms is None or not np.any((self._role[geoms[:, 0]] | self._role[geoms[:, 1]]) == 3)
+        if quiet:
+            if self._any_touching:
+                self._touching[:] = False
+                self._any_touching = False
+            return []
         now = np.zeros_like(self._touching)
         new: list[DetectedHit] = []
-        ncon = data.ncon
-        if ncon:
-            geoms = data.contact.geom[:ncon]
-            s1, s2 = self._stick_of[geoms[:, 0]], self._stick_of[geoms[:, 1]]
-            p1, p2 = self._piece_of[geoms[:, 0]], self._piece_of[geoms[:, 1]]
-            hand = np.where(s1 >= 0, s1, s2)
-            piece = np.where(s1 >= 0, p2, p1)
-            rows = np.flatnonzero((hand >= 0) & (piece >= 0))
-            t = data.time
-            for i in rows:
-                h, p = int(hand[i]), int(piece[i])
-                if now[h, p]:
-                    continue
-                now[h, p] = True
-                if not self._touching[h, p] and t - self._last_contact[h, p] >= self.debounce_s:
-                    speed = self._impact_speed(model, data, int(i), h)
-                    hit = DetectedHit(float(t), PIECES[p], h, speed, speed_to_velocity(speed))
-                    new.append(hit)
-        self._last_contact[now] = data.time
+        s1, s2 = self._stick_of[geoms[:, 0]], self._stick_of[geoms[:, 1]]
+        p1, p2 = self._piece_of[geoms[:, 0]], self._piece_of[geoms[:, 1]]
+        hand = np.where(s1 >= 0, s1, s2)
+        piece = np.where(s1 >= 0, p2, p1)
+        rows = np.flatnonzero((hand >= 0) & (piece >= 0))
+        t = data.time - model.opt.timestep  # contacts after mj_step belong to the state before it
+        for i in rows:
+            h, p = int(hand[i]), int(piece[i])
+            if now[h, p]:
+                continue
+            now[h, p] = True
+            if not self._touching[h, p] and t - self._last_contact[h, p] >= self.debounce_s:
+                speed = self._impact_speed(model, data, int(i), h)
+                hit = DetectedHit(float(t), PIECES[p], h, speed, speed_to_velocity(speed))
+                new.append(hit)
+        self._last_contact[now] = t
         self._touching = now
+        self._any_touching = bool(now.any())
         self.hits.extend(new)
         return new
 

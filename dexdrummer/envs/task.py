@@ -14,7 +14,6 @@ import logging
 import mujoco
 import numpy as np
 from dm_control import composer, mjcf
-from dm_control.composer import variation
 from dm_control.composer.observation import observable
 from dm_control.composer.variation import distributions
 
@@ -98,8 +97,12 @@ class SongTask(composer.Task):
             self.sticks.append(stick)
             self._welds.append(weld)
         self._add_hand_cameras()
+        # One contact sensor per stick and playing surface, for cheap hit detection per physics step.
+        self._contact_sensors = [[self._arena.mjcf_model.sensor.add(
+            "contact", name=f"hit_{HAND_NAMES[h]}_{piece}", body1=self.sticks[h].body,
+            geom2=self.kit.surfaces[piece], data="found", num=1) for piece in self.layout.piece_names]
+            for h in range(self.n_hands)]
 
-        self._physics_variator = variation.PhysicsVariator()
         self._friction_dist = (distributions.Uniform(-cfg.variation.stick_friction, cfg.variation.stick_friction)
                                if cfg.variation.stick_friction > 0 else None)
         self._gain_dist = (distributions.Uniform(1 - cfg.variation.gain_scale, 1 + cfg.variation.gain_scale)
@@ -138,7 +141,7 @@ class SongTask(composer.Task):
         return self._task_observables
 
     def camera_names(self) -> list[str]:
-        return ["front", "overhead", "side", "behind"] + [f"hand_{s}/closeup" for s in HAND_NAMES[: self.n_hands]]
+        return ["front", "overhead", "side", "behind"] + [f"panda_{s}/hand_{s}/closeup" for s in HAND_NAMES[: self.n_hands]]
 
     # Binding (once per compiled physics: composer's bind per step is a known cost) -------------
 
@@ -192,7 +195,10 @@ class SongTask(composer.Task):
         self._stick_hand_of_geom = np.full(m.ngeom, -1, dtype=np.int64)
         for h, geoms in enumerate(self._stick_geoms):
             self._stick_hand_of_geom[geoms] = h
-        self._hits = HitDetector(m.ptr, self._stick_geoms, self._stick_body, self._surface_geom, self.cfg.debounce_s)
+        sensor_adr = np.array([[m.sensor_adr[physics.bind(sen).element_id] for sen in row]
+                               for row in self._contact_sensors])
+        self._hits = HitDetector(m.ptr, self._stick_geoms, self._stick_body, self._surface_geom, self.cfg.debounce_s,
+                                 contact_sensors=sensor_adr)
         self._nominal_gain = m.actuator_gainprm[:, 0].copy()
         self._nominal_bias = m.actuator_biasprm[:, :3].copy()
         self._nominal_friction = m.geom_friction[self._stick_geom_ids, 0].copy()
@@ -379,9 +385,16 @@ class SongTask(composer.Task):
         else:
             for name, value in self._settled_model_arrays.items():
                 getattr(physics.model, name)[:] = value
-        self.initialize_episode(physics, random_state)
+        # Observables are evaluated right after compiling: give them a state, without drawing
+        # from the random state (a seeded episode must not depend on when the model compiled).
+        self._start_episode(physics, friction_offset=0.0, gain_scale=1.0)
 
     def initialize_episode(self, physics, random_state):
+        scale = self._gain_dist(random_state=random_state) if self._gain_dist else 1.0
+        df = self._friction_dist(random_state=random_state) if self._friction_dist else 0.0
+        self._start_episode(physics, friction_offset=df, gain_scale=scale)
+
+    def _start_episode(self, physics, friction_offset: float, gain_scale: float) -> None:
         s = self._settled
         d, m = physics.data, physics.model
         d.qpos[:] = s.qpos
@@ -390,11 +403,9 @@ class SongTask(composer.Task):
         d.ctrl[:] = s.ctrl
         d.time = 0.0
         d.eq_active[self._weld_ids] = 0
-        scale = self._gain_dist(random_state=random_state) if self._gain_dist else 1.0
-        m.actuator_gainprm[:, 0] = self._relocked_gain * scale
-        m.actuator_biasprm[:, :3] = self._relocked_bias * scale
-        df = self._friction_dist(random_state=random_state) if self._friction_dist else 0.0
-        m.geom_friction[self._stick_geom_ids, 0] = np.maximum(self._nominal_friction + df, 0.05)
+        m.actuator_gainprm[:, 0] = self._relocked_gain * gain_scale
+        m.actuator_biasprm[:, :3] = self._relocked_bias * gain_scale
+        m.geom_friction[self._stick_geom_ids, 0] = np.maximum(self._nominal_friction + friction_offset, 0.05)
         self._set_stick_kit_contact(physics, self.stick_kit_contact)
         for piece, g in self._light_geom.items():
             m.geom_rgba[g] = self.kit.base_rgba(piece)
@@ -409,8 +420,9 @@ class SongTask(composer.Task):
         self._substep = 0
         self._cmd_prev = d.ctrl.copy()
         self._cmd_next = d.ctrl.copy()
-        self._grasp_ok_steps = np.zeros(self.n_hands)
         self.dropped = np.zeros(self.n_hands, dtype=bool)
+        mujoco.mj_forward(m.ptr, d.ptr)  # contacts of the restored state, for the grasp state
+        self._update_grasp_state(physics)
 
     def _make_plan(self, physics) -> StickPlan:
         d = physics.data
@@ -485,13 +497,16 @@ class SongTask(composer.Task):
     def after_substep(self, physics, random_state):
         new = self._hits.update(physics.model.ptr, physics.data.ptr)
         if new:
-            for hit in new:
-                self._step_hits.append(hit)
-                self._correct_this_step += self._match(hit)
-                g = self._light_geom.get(hit.piece)
-                if g is not None:
-                    physics.model.geom_rgba[g] = HIT_RGBA
-                    self._lit_until[hit.piece] = hit.time_s + LIGHT_S
+            self._on_hits(physics, new)
+
+    def _on_hits(self, physics, new) -> None:
+        for hit in new:
+            self._step_hits.append(hit)
+            self._correct_this_step += self._match(hit)
+            g = self._light_geom.get(hit.piece)
+            if g is not None:
+                physics.model.geom_rgba[g] = HIT_RGBA
+                self._lit_until[hit.piece] = hit.time_s + LIGHT_S
 
     def _match(self, hit) -> int:
         """Online one-to-one matching against the score, for the drum-hit reward."""
@@ -506,10 +521,46 @@ class SongTask(composer.Task):
 
     def after_step(self, physics, random_state):
         self._step += 1
-        held = self.stick_held(physics)
-        far = self.fulcrum_drift(physics) > self.cfg.drop_radius
-        self.dropped |= far
-        self._last_held = held
+        self._update_grasp_state(physics)
+        self.dropped |= self._drift > self.cfg.drop_radius
+
+    def _update_grasp_state(self, physics) -> None:
+        """Finger contacts, fulcrum drift and "held", computed once per control step."""
+        self._touch = self.finger_contacts(physics)
+        self._drift = self.fulcrum_drift(physics)
+        self._held = (self._drift <= self.grasp_spec.held_radius) & self._touch[:, 0] & self._touch[:, 1]
+
+    def control_step(self, physics, action, random_state) -> bool:
+        """One control step with the task's own hooks, stepping MuJoCo directly.
+
+        Does what ``composer.Environment.step`` does for this task (``before_step``, per physics
+        step ``before_substep`` and ``after_substep``, then ``after_step``), without composer's
+        per-substep wrappers and observation buffers, which cost more than the physics here
+        (anchors.md: composer's overhead is about 40% on small tasks). Returns whether the
+        episode is over (the song's end or, if configured, a dropped stick).
+        """
+        m, d = physics.model.ptr, physics.data.ptr
+        self.before_step(physics, action, random_state)
+        pd = self.cfg.pd_substeps
+        n_pd = self.cfg.n_substeps // pd
+        hits = self._hits
+        for k in range(1, n_pd + 1):
+            frac = k / n_pd if self.cfg.pd_interpolate else 1.0
+            d.ctrl[:] = self._cmd_prev + frac * (self._cmd_next - self._cmd_prev)
+            for _ in range(pd):
+                mujoco.mj_step(m, d)
+                new = hits.update(m, d)
+                if new:
+                    self._on_hits(physics, new)
+        if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number:
+            raise RuntimeError("the physics diverged (bad accelerations); check the config")
+        self._substep = self.cfg.n_substeps
+        self.after_step(physics, random_state)
+        return self.should_terminate_episode(physics) or d.time >= self.episode_s - 1e-9
+
+    def observation(self, physics) -> dict[str, np.ndarray]:
+        """The Table II observations now (what the composer observables return)."""
+        return {name: np.asarray(ob.observation_callable(physics)()) for name, ob in self._task_observables.items()}
 
     # Grasp state ---------------------------------------------------------------------------------
 
@@ -562,7 +613,7 @@ class SongTask(composer.Task):
             return self.plan.window(self._step, L)[1].reshape(-1)
 
         def stick_grasped(physics):
-            return self.stick_held(physics).astype(np.float64)
+            return self._held.astype(np.float64)
 
         def prev_drum(physics):
             return self._drum_one_hot(physics.data.time, previous=True)
@@ -611,8 +662,7 @@ class SongTask(composer.Task):
 
     def info(self, physics) -> dict[str, np.ndarray]:
         d = physics.data
-        touch = self.finger_contacts(physics)
-        held = (self.fulcrum_drift(physics) <= self.grasp_spec.held_radius) & touch[:, 0] & touch[:, 1]
+        touch, held = self._touch, self._held
         tip_ref, tail_ref = self.plan.window(self._step - 1, 1)
         k_max = 2 * self.n_hands
         step_hits = np.full((k_max, 4), -1.0)
@@ -633,7 +683,7 @@ class SongTask(composer.Task):
             "correct_hits": np.array([self._correct_this_step], dtype=np.int64),
             "step_hits": step_hits,
             "n_step_hits": np.array([len(self._step_hits)], dtype=np.int64),
-            "fulcrum_drift": self.fulcrum_drift(physics),
+            "fulcrum_drift": self._drift.copy(),
         }
 
     def info_shapes(self) -> dict[str, tuple[tuple[int, ...], type]]:
@@ -655,6 +705,10 @@ class SongTask(composer.Task):
 
     def get_discount(self, physics):
         return 0.0 if self.should_terminate_episode(physics) else 1.0
+
+    def sticks_touching(self) -> np.ndarray:
+        """(n_hands, 7) bool: which stick touches which piece (in ``PIECES`` order) now."""
+        return self._hits.touching()
 
     @property
     def played(self):

@@ -1,0 +1,137 @@
+"""The stage as a TorchRL environment.
+
+TorchRL's dm_control wrapper accepts only ``dm_control.rl.control.Environment``
+and seeds through ``env.task._random``, which composer tasks lack
+(shared/reference/anchors.md), so this is a thin ``EnvBase`` of its own:
+float32 observations under their Table II names, the privileged quantities
+under ``"info"``, correct specs, seeding through composer's random state.
+Rewards are not computed here: they are TorchRL transforms (``dexdrummer.rewards``),
+so ``"reward"`` leaves the environment as zeros.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Mapping
+
+import numpy as np
+import torch
+from tensordict import TensorDict, TensorDictBase
+from torchrl.data import Binary, Bounded, Composite, Unbounded
+from torchrl.envs import CatTensors, EnvBase, TransformedEnv
+
+from dexdrummer.envs.composer_env import make_composer_env
+from dexdrummer.envs.config import TaskConfig
+
+OBSERVATION_KEYS: tuple[str, ...] = ("arm_qpos", "hand_qpos", "stick_head_pos", "stick_tail_pos", "plan_stick_head",
+                                     "plan_stick_tail", "stick_grasped", "prev_drum", "next_drum",
+                                     "time_to_next_hit")
+_TORCH_DTYPE = {np.float32: torch.float32, np.int64: torch.int64, bool: torch.bool}
+
+
+class DrumEnv(EnvBase):
+    """One composer ``SongTask`` episode after another, as tensordicts."""
+
+    def __init__(self, cfg: TaskConfig, seed: int | None = None, device: str = "cpu"):
+        super().__init__(device=device, batch_size=torch.Size([]))
+        self.cfg = cfg
+        self._env = make_composer_env(cfg, seed=seed)
+        self.task = self._env.task
+        dims = self.task.observation_dims()
+        obs = {k: Unbounded(shape=(dims[k],), dtype=torch.float32, device=device) for k in OBSERVATION_KEYS}
+        info = {}
+        for name, (shape, dtype) in self.task.info_shapes().items():
+            if dtype is bool:
+                info[name] = Binary(n=shape[-1], shape=shape, dtype=torch.bool, device=device)
+            else:
+                info[name] = Unbounded(shape=shape, dtype=_TORCH_DTYPE[dtype], device=device)
+        obs["info"] = Composite(info, device=device)
+        self.observation_spec = Composite(obs, device=device)
+        self.action_spec = Bounded(-1.0, 1.0, shape=(self.task.action_dim,), dtype=torch.float32, device=device)
+        self.reward_spec = Unbounded(shape=(1,), dtype=torch.float32, device=device)
+        self.done_spec = Composite(
+            done=Binary(1, shape=(1,), dtype=torch.bool, device=device),
+            terminated=Binary(1, shape=(1,), dtype=torch.bool, device=device),
+            truncated=Binary(1, shape=(1,), dtype=torch.bool, device=device), device=device)
+
+    @property
+    def composer_env(self):
+        return self._env
+
+    @property
+    def physics(self):
+        return self._env.physics
+
+    def _observation(self, observation: Mapping[str, np.ndarray]) -> dict[str, torch.Tensor]:
+        out = {k: torch.as_tensor(np.asarray(observation[k], dtype=np.float32).reshape(-1)) for k in OBSERVATION_KEYS}
+        info = self.task.info(self._env.physics)
+        shapes = self.task.info_shapes()
+        out["info"] = {k: torch.as_tensor(np.asarray(v, dtype=shapes[k][1]).reshape(shapes[k][0])) for k, v in info.items()}
+        return out
+
+    def _reset(self, tensordict: TensorDictBase | None = None, **kwargs: Any) -> TensorDictBase:
+        ts = self._env.reset()
+        false = torch.zeros(1, dtype=torch.bool)
+        return TensorDict({**self._observation(ts.observation), "done": false, "terminated": false.clone(),
+                           "truncated": false.clone()}, batch_size=self.batch_size, device=self.device)
+
+    def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
+        action = tensordict.get("action").detach().cpu().numpy().astype(np.float64)
+        physics = self._env.physics
+        # The task's own control step (its composer hooks, MuJoCo stepped directly): see
+        # SongTask.control_step for why composer's step loop is bypassed here.
+        done = self.task.control_step(physics, action, self._env.random_state)
+        terminated = bool(done and self.task.should_terminate_episode(physics))
+        truncated = bool(done and not terminated)
+        return TensorDict({**self._observation(self.task.observation(physics)),
+                           "reward": torch.zeros(1, dtype=torch.float32),
+                           "done": torch.tensor([done]), "terminated": torch.tensor([terminated]),
+                           "truncated": torch.tensor([truncated])}, batch_size=self.batch_size, device=self.device)
+
+    def _set_seed(self, seed: int | None) -> int | None:
+        self._env.random_state.seed(seed)
+        return seed
+
+    def hold_action(self) -> torch.Tensor:
+        """The action that holds the starting pose and the settled grasp."""
+        return torch.as_tensor(self.task.hold_action(), dtype=torch.float32)
+
+
+def make_env(cfg: Mapping[str, Any] | TaskConfig, seed: int | None = None, transforms: bool = True) -> EnvBase:
+    """The whole environment of a task config: the stage with its observations concatenated
+    into ``"observation"`` (in Table II's order; the named keys stay)."""
+    task_cfg = cfg if isinstance(cfg, TaskConfig) else TaskConfig.from_dict(cfg)
+    env = DrumEnv(task_cfg, seed=seed)
+    if not transforms:
+        return env
+    return TransformedEnv(env, CatTensors(list(OBSERVATION_KEYS), "observation", del_keys=False))
+
+
+def make_parallel_env(cfg: Mapping[str, Any] | TaskConfig, num_workers: int, transforms: bool = True,
+                      use_buffers: bool | None = None) -> EnvBase:
+    """``num_workers`` stages in worker processes (forked: the settled grasp is computed per worker).
+
+    In TorchRL's shared-buffer mode (its default) the parent spin-polls shared flags while the
+    workers step, which takes a core of its own: on two cores, two workers scale well below 2x.
+    The pipe mode (``use_buffers=False``) blocks instead but pickles every step's tensordict,
+    which measured slower here still.
+    """
+    import functools
+
+    from torchrl.envs import ParallelEnv
+
+    task_cfg = cfg if isinstance(cfg, TaskConfig) else TaskConfig.from_dict(cfg)
+    return ParallelEnv(num_workers, functools.partial(make_env, task_cfg, transforms=transforms),
+                       mp_start_method="fork", use_buffers=use_buffers)
+
+
+def load_task_config(overrides=(), name: str | None = None) -> TaskConfig:
+    """The task config composed by hydra from ``conf/`` (``task=NAME`` and ``task.KEY=VALUE``)."""
+    from omegaconf import OmegaConf
+
+    from dexdrummer.config import compose
+
+    overrides = list(overrides)
+    if name is not None:
+        overrides = [f"task={name}"] + overrides
+    cfg = compose(overrides)
+    return TaskConfig.from_dict(OmegaConf.to_container(cfg.task, resolve=True))
