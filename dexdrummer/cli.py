@@ -126,7 +126,7 @@ def _task_overrides(overrides: list[str]) -> tuple[list[str], dict[str, str]]:
             from dexdrummer.config import ConfigError
 
             raise ConfigError(f"expected KEY=VALUE, got {o!r}")
-        if key in ("out", "camera", "width", "height", "duration_s", "rate_hz", "grasp_mode"):
+        if key in ("out", "camera", "width", "height", "duration_s", "rate_hz", "grasp_mode", "lift", "press"):
             own[key] = value
         else:
             hydra.append(o)
@@ -186,8 +186,11 @@ def _cmd_grasp_check(args: argparse.Namespace) -> int:
     hydra, own = _task_overrides(args.overrides)
     cfg = load_task_config(hydra)
     modes = own.get("grasp_mode", "reactive,fixed").split(",")
+    from dexdrummer.envs.grasp_check import DEFAULT_LIFT, DEFAULT_PRESS
+
     reports = [check_grasp(replace(cfg, grasp_mode=mode), float(own.get("duration_s", 20.0)),
-                           float(own.get("rate_hz", 2.0))) for mode in modes]
+                           float(own.get("rate_hz", 2.0)), float(own.get("lift", DEFAULT_LIFT)),
+                           float(own.get("press", DEFAULT_PRESS))) for mode in modes]
     if args.json:
         print(json.dumps([r.to_dict() for r in reports]))
         return 0

@@ -54,12 +54,17 @@ class GraspSpec:
 def load_grasp(name: str = "matched") -> GraspSpec:
     import yaml
 
+    from dexdrummer.config import ConfigError
+
     path = Path(name) if str(name).endswith((".yaml", ".yml")) else CONF_DIR / f"{name}.yaml"
-    data = yaml.safe_load(path.read_text())
-    q = data.pop("hand_qpos")
+    try:
+        data = yaml.safe_load(path.read_text())
+        q = data.pop("hand_qpos")
+    except (OSError, yaml.YAMLError, AttributeError, KeyError):
+        raise ConfigError(f"grasp {name!r}: no readable grasp file at {path} (with a hand_qpos table)") from None
     missing = [n for n in dg5f.JOINT_NAMES if n not in q]
     if missing:
-        raise ValueError(f"{path}: hand_qpos lacks joints {missing}")
+        raise ConfigError(f"{path}: hand_qpos lacks joints {missing}")
     return GraspSpec(hand_qpos=np.array([float(q[n]) for n in dg5f.JOINT_NAMES]),
                      fulcrum_in_palm=np.asarray(data.pop("fulcrum_in_palm"), float),
                      axis_in_palm=np.asarray(data.pop("axis_in_palm"), float), name=path.stem,

@@ -43,15 +43,20 @@ class GraspReport:
         return asdict(self)
 
 
-def check_grasp(cfg: TaskConfig, duration_s: float = 20.0, rate_hz: float = 2.0, lift: float = 0.12,
-                press: float = 0.03, seed: int = 0, record=None) -> GraspReport:
+DEFAULT_LIFT = 0.06  # m above the strike point at the top of a stroke
+DEFAULT_PRESS = 0.01  # m below the surface at the bottom: the probe's sharp, shallow reversal
+
+
+def check_grasp(cfg: TaskConfig, duration_s: float = 20.0, rate_hz: float = 2.0, lift: float = DEFAULT_LIFT,
+                press: float = DEFAULT_PRESS, seed: int = 0, record=None) -> GraspReport:
     """Runs the strike script and measures the grasp (see the module docstring)."""
     # The song only sets the episode's length here: stretch it to cover the strikes.
-    cfg = replace(cfg, terminate_on_drop=False, lead_in_s=0.0,
-                  tail_s=max(duration_s + 0.1 - _song_length(cfg), 0.0))
+    cfg = replace(cfg, terminate_on_drop=False, lead_in_s=0.0, tail_s=0.0)
+    cfg = replace(cfg, tail_s=max(duration_s + 0.1 - _song_length(cfg), 0.0))
     env = make_composer_env(cfg, seed=seed)
     env.reset()
     task, physics = env.task, env.physics
+    assert task.episode_s >= duration_s, "the episode must outlast the strikes"
     start = task.settled.qpos[task._arm_joint_qadr]
     pieces = [_nearest_piece(task, physics, h) for h in range(task.n_hands)]
     strokes = [plan_stroke(task, physics, h, pieces[h], lift=lift, press=press) for h in range(task.n_hands)]
@@ -80,6 +85,7 @@ def check_grasp(cfg: TaskConfig, duration_s: float = 20.0, rate_hz: float = 2.0,
         drift[k] = task.fulcrum_drift(physics)
         if record is not None:
             record(k, env)
+    assert physics.data.time <= task.episode_s, "the episode ended (and composer reset) mid-measurement"
     wall = time.perf_counter() - t0
     strike_t = RAMP_S + (np.arange(int((duration_s - RAMP_S) * rate_hz)) + 0.5) / rate_hz
     hits = task.played

@@ -134,4 +134,8 @@ def load_task_config(overrides=(), name: str | None = None) -> TaskConfig:
     if name is not None:
         overrides = [f"task={name}"] + overrides
     cfg = compose(overrides)
-    return TaskConfig.from_dict(OmegaConf.to_container(cfg.task, resolve=True))
+    task = OmegaConf.to_container(cfg.task, resolve=True)
+    shortcuts = {"song": cfg.get("song"), "tempo_factor": cfg.get("tempo_factor"), "mapping": cfg.get("mapping"),
+                 "segment_start_s": cfg.segment.get("start_s"), "segment_duration_s": cfg.segment.get("duration_s")}
+    task.update({k: v for k, v in shortcuts.items() if v is not None})
+    return TaskConfig.from_dict(task)
