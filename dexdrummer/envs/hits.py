@@ -73,6 +73,16 @@ class HitDetector:
         self._any_touching = False
         self.hits: list[DetectedHit] = []
 
+    @property
+    def touching_any(self) -> bool:
+        """Whether any stick touched any surface after the last update."""
+        return self._any_touching
+
+    @property
+    def sensor_slice(self):
+        """Where the contact sensors sit in ``sensordata`` (None without sensors)."""
+        return self._sensors
+
     def touching(self) -> np.ndarray:
         """(n_hands, 7): which stick touches which piece now."""
         return self._touching.copy()

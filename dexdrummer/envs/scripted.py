@@ -73,7 +73,13 @@ def stroke_targets(stroke: Stroke, t: np.ndarray, rate_hz: float = 2.0, lead_s: 
     """
     phase = np.pi * rate_hz * np.asarray(t, dtype=np.float64)
     s = np.abs(np.sin(phase))
-    ds = np.pi * rate_hz * np.sign(np.sin(phase)) * np.cos(phase)
+    # At the bottom itself the velocity flips sign. The sample there belongs to the downstroke
+    # (it drives the stick into the head); otherwise float rounding of the time would decide
+    # whether that sample leads upward, and the strike is skipped.
+    sign = np.sign(np.round(np.sin(phase), 9))
+    cos = np.cos(phase)
+    sign = np.where(sign == 0, -np.sign(np.round(cos, 9)), sign)
+    ds = np.pi * rate_hz * sign * cos
     return stroke.q_bottom + (s + lead_s * ds)[:, None] * (stroke.q_top - stroke.q_bottom)
 
 

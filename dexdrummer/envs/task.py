@@ -102,6 +102,13 @@ class SongTask(composer.Task):
             "contact", name=f"hit_{HAND_NAMES[h]}_{piece}", body1=self.sticks[h].body,
             geom2=self.kit.surfaces[piece], data="found", num=1) for piece in self.layout.piece_names]
             for h in range(self.n_hands)]
+        # And per hand, stick against the thumb's distal link and the index's middle and distal links:
+        # "thumb and index touching" is judged over a whole control step, so that the millisecond a
+        # finger bounces off the stick at an impact does not count as a lost grasp.
+        self._grip_sensors = [[self._arena.mjcf_model.sensor.add(
+            "contact", name=f"grip_{HAND_NAMES[h]}_{link}", body1=self.sticks[h].body,
+            body2=self.hands[h].body(link), data="found", num=1) for link in ("1_4", "2_3", "2_4")]
+            for h in range(self.n_hands)]
 
         self._friction_dist = (distributions.Uniform(-cfg.variation.stick_friction, cfg.variation.stick_friction)
                                if cfg.variation.stick_friction > 0 else None)
@@ -197,6 +204,12 @@ class SongTask(composer.Task):
             self._stick_hand_of_geom[geoms] = h
         sensor_adr = np.array([[m.sensor_adr[physics.bind(sen).element_id] for sen in row]
                                for row in self._contact_sensors])
+        grip_adr = np.array([[m.sensor_adr[physics.bind(sen).element_id] for sen in row]
+                             for row in self._grip_sensors])
+        # The sensors were added in a block: a slice gives a view, with no copy per physics step.
+        assert np.all(np.diff(grip_adr.reshape(-1)) == 1)
+        self._grip_slice = slice(int(grip_adr.min()), int(grip_adr.max()) + 1)
+        self._grip_count = np.zeros(grip_adr.size)
         self._hits = HitDetector(m.ptr, self._stick_geoms, self._stick_body, self._surface_geom, self.cfg.debounce_s,
                                  contact_sensors=sensor_adr)
         self._nominal_gain = m.actuator_gainprm[:, 0].copy()
@@ -414,6 +427,8 @@ class SongTask(composer.Task):
         self._matched = np.zeros(len(self.score), dtype=bool)
         self._target_t = self.score.times
         self._target_p = self.score.piece_indices
+        if not hasattr(self, "_onehot_at"):
+            self._onehot_at = self._chord_one_hots()
         self._step_hits: list = []
         self._correct_this_step = 0
         self._step = 0
@@ -421,6 +436,7 @@ class SongTask(composer.Task):
         self._cmd_prev = d.ctrl.copy()
         self._cmd_next = d.ctrl.copy()
         self.dropped = np.zeros(self.n_hands, dtype=bool)
+        self._grip_count[:] = 0.0
         mujoco.mj_forward(m.ptr, d.ptr)  # contacts of the restored state, for the grasp state
         self._update_grasp_state(physics)
 
@@ -476,6 +492,7 @@ class SongTask(composer.Task):
         self._cmd_prev = physics.data.ctrl.copy()
         self._cmd_next = target
         self._substep = 0
+        self._grip_count[:] = 0.0
         self._step_hits = []
         self._correct_this_step = 0
         t = physics.data.time
@@ -495,6 +512,7 @@ class SongTask(composer.Task):
         self._substep += 1
 
     def after_substep(self, physics, random_state):
+        np.maximum(self._grip_count, physics.data.sensordata[self._grip_slice], out=self._grip_count)
         new = self._hits.update(physics.model.ptr, physics.data.ptr)
         if new:
             self._on_hits(physics, new)
@@ -525,10 +543,16 @@ class SongTask(composer.Task):
         self.dropped |= self._drift > self.cfg.drop_radius
 
     def _update_grasp_state(self, physics) -> None:
-        """Finger contacts, fulcrum drift and "held", computed once per control step."""
+        """Finger contacts, fulcrum drift and "held", computed once per control step.
+
+        Held: the fulcrum within ``held_radius`` of where it settled in the palm frame, and thumb
+        and index touching the stick during the step (grasp_probe.md, "What counts as held")."""
         self._touch = self.finger_contacts(physics)
         self._drift = self.fulcrum_drift(physics)
-        self._held = (self._drift <= self.grasp_spec.held_radius) & self._touch[:, 0] & self._touch[:, 1]
+        seen = np.maximum(self._grip_count, physics.data.sensordata[self._grip_slice]) > 0
+        grip = seen.reshape(self.n_hands, 3)
+        thumb, index = grip[:, 0], grip[:, 1] | grip[:, 2]
+        self._held = (self._drift <= self.grasp_spec.held_radius) & thumb & index
 
     def control_step(self, physics, action, random_state) -> bool:
         """One control step with the task's own hooks, stepping MuJoCo directly.
@@ -544,14 +568,20 @@ class SongTask(composer.Task):
         pd = self.cfg.pd_substeps
         n_pd = self.cfg.n_substeps // pd
         hits = self._hits
+        sensordata, grip, count = d.sensordata, self._grip_slice, self._grip_count
+        hit_sensors = hits.sensor_slice
         for k in range(1, n_pd + 1):
             frac = k / n_pd if self.cfg.pd_interpolate else 1.0
             d.ctrl[:] = self._cmd_prev + frac * (self._cmd_next - self._cmd_prev)
+            # Thumb and index contact, sampled at every PD update (10 ms): cheaper than every step.
+            np.maximum(count, sensordata[grip], out=count)
             for _ in range(pd):
                 mujoco.mj_step(m, d)
-                new = hits.update(m, d)
-                if new:
-                    self._on_hits(physics, new)
+                # The hot path: nothing touches a surface now and nothing did a step ago.
+                if hits.touching_any or sensordata[hit_sensors].any():
+                    new = hits.update(m, d)
+                    if new:
+                        self._on_hits(physics, new)
         if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number:
             raise RuntimeError("the physics diverged (bad accelerations); check the config")
         self._substep = self.cfg.n_substeps
@@ -585,9 +615,8 @@ class SongTask(composer.Task):
         return out
 
     def stick_held(self, physics) -> np.ndarray:
-        """Held: the fulcrum within ``held_radius`` of its settled place, thumb and index touching."""
-        touch = self.finger_contacts(physics)
-        return (self.fulcrum_drift(physics) <= self.grasp_spec.held_radius) & touch[:, 0] & touch[:, 1]
+        """(n_hands,) bool: whether each stick was held over the last control step."""
+        return self._held.copy()
 
     # Observations --------------------------------------------------------------------------------
 
@@ -646,16 +675,17 @@ class SongTask(composer.Task):
     def _drum_one_hot(self, t: float, previous: bool) -> np.ndarray:
         """The piece(s) of the last target hit at or before ``t`` (or the next after it); simultaneous
         hits set several entries."""
-        out = np.zeros(len(PIECES))
-        times = self._target_t
-        if previous:
-            k = np.searchsorted(times, t, side="right") - 1
-            if k >= 0:
-                out[self._target_p[np.isclose(times, times[k])]] = 1.0
-        else:
-            k = np.searchsorted(times, t, side="right")
-            if k < len(times):
-                out[self._target_p[np.isclose(times, times[k])]] = 1.0
+        k = np.searchsorted(self._target_t, t, side="right") - (1 if previous else 0)
+        if 0 <= k < len(self._target_t):
+            return self._onehot_at[k]
+        return np.zeros(len(PIECES))
+
+    def _chord_one_hots(self) -> np.ndarray:
+        """For each target hit, the one-hot of every piece struck at the same time."""
+        times, pieces = self.score.times, self.score.piece_indices
+        out = np.zeros((len(times), len(PIECES)))
+        for k in range(len(times)):
+            out[k, pieces[np.abs(times - times[k]) < 1e-9]] = 1.0
         return out
 
     # Privileged info for the rewards -------------------------------------------------------------

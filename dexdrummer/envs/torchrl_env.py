@@ -11,13 +11,14 @@ so ``"reward"`` leaves the environment as zeros.
 
 from __future__ import annotations
 
+import time
 from typing import Any, Mapping
 
 import numpy as np
 import torch
 from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Binary, Bounded, Composite, Unbounded
-from torchrl.envs import CatTensors, EnvBase, TransformedEnv
+from torchrl.envs import CatTensors, EnvBase, ParallelEnv, TransformedEnv
 
 from dexdrummer.envs.composer_env import make_composer_env
 from dexdrummer.envs.config import TaskConfig
@@ -106,22 +107,37 @@ def make_env(cfg: Mapping[str, Any] | TaskConfig, seed: int | None = None, trans
     return TransformedEnv(env, CatTensors(list(OBSERVATION_KEYS), "observation", del_keys=False))
 
 
+class SleepyParallelEnv(ParallelEnv):
+    """A ``ParallelEnv`` whose parent sleeps through most of the workers' step.
+
+    In TorchRL's shared-buffer mode the parent spin-polls shared flags while the workers step, which
+    takes a core of its own: on two cores two workers then scale barely past one. (The pipe mode
+    blocks instead, but pickles every step's tensordict, which measured slower still.) Here the
+    parent first sleeps for most of the recent median wait, then lets TorchRL's spin catch the end.
+    """
+
+    _SLEEP_FRACTION = 0.95
+    _HISTORY = 16
+
+    def _wait_for_workers(self, workers_range):
+        waits = self.__dict__.setdefault("_recent_waits", [])
+        slept = self._SLEEP_FRACTION * float(np.median(waits)) if len(waits) >= 4 else 0.0
+        t0 = time.perf_counter()
+        if slept > 0:
+            time.sleep(slept)
+        super()._wait_for_workers(workers_range)
+        waits.append(time.perf_counter() - t0)
+        del waits[: -self._HISTORY]
+
+
 def make_parallel_env(cfg: Mapping[str, Any] | TaskConfig, num_workers: int, transforms: bool = True,
                       use_buffers: bool | None = None) -> EnvBase:
-    """``num_workers`` stages in worker processes (forked: the settled grasp is computed per worker).
-
-    In TorchRL's shared-buffer mode (its default) the parent spin-polls shared flags while the
-    workers step, which takes a core of its own: on two cores, two workers scale well below 2x.
-    The pipe mode (``use_buffers=False``) blocks instead but pickles every step's tensordict,
-    which measured slower here still.
-    """
+    """``num_workers`` stages in worker processes (forked: each worker settles its own grasp)."""
     import functools
 
-    from torchrl.envs import ParallelEnv
-
     task_cfg = cfg if isinstance(cfg, TaskConfig) else TaskConfig.from_dict(cfg)
-    return ParallelEnv(num_workers, functools.partial(make_env, task_cfg, transforms=transforms),
-                       mp_start_method="fork", use_buffers=use_buffers)
+    return SleepyParallelEnv(num_workers, functools.partial(make_env, task_cfg, transforms=transforms),
+                             mp_start_method="fork", use_buffers=use_buffers)
 
 
 def load_task_config(overrides=(), name: str | None = None) -> TaskConfig:
