@@ -88,3 +88,42 @@ def test_bench_music_json(capsys):
     result = json.loads(capsys.readouterr().out)
     assert result["n_hits"] == 3000 and result["duration_s"] >= 290
     assert {"ms_per_1000_hits", "load_over_limit", "load_over_mido_parse"} <= set(result)
+
+
+def test_song_info_json_of_every_groove_file_matches_mido(capsys, groove_files):
+    from tests.conftest import NOTE_TO_PIECE
+    from tests.music.test_midi import mido_reading
+
+    for path in groove_files:
+        assert main(["song-info", str(path), "--json", "--hits"]) == 0
+        info = json.loads(capsys.readouterr().out)
+        ref, last_off, _ = mido_reading(path)
+        mapped = sorted((t, NOTE_TO_PIECE[n], v) for t, n, v in ref if n in NOTE_TO_PIECE)
+        assert info["n_hits"] == len(mapped)
+        expected = {p: 0 for p in PIECES}
+        for _, p, _ in mapped:
+            expected[p] += 1
+        assert info["hits_per_piece"] == expected
+        assert info["dropped"] == {"kick": sum(n in (35, 36) for _, n, _ in ref),
+                                   "hihat_pedal": sum(n == 44 for _, n, _ in ref),
+                                   "unmapped": sum(n not in NOTE_TO_PIECE and n not in (35, 36, 44)
+                                                   for _, n, _ in ref)}
+        assert abs(info["end_s"] - last_off) < 1e-3
+        assert all(abs(a[0] - b[0]) < 1e-3 and a[1] == b[1] for a, b in zip(sorted(info["hits"]), mapped))
+
+
+def test_score_hits_cli_agrees_with_mir_eval(capsys, tmp_path):
+    import numpy as np
+
+    from dexdrummer.music import get_song, load_midi, save_midi
+    from tests.music.test_metrics import direct_mir_eval, perturb
+
+    for seed in range(3):
+        rng = np.random.default_rng(100 + seed)
+        ref = get_song("rock_hard").performance()
+        played = perturb(ref, rng, jitter=0.03, p_delete=0.2, p_insert=0.2, p_wrong=0.1)
+        a, b = save_midi(ref, tmp_path / "ref.mid"), save_midi(played, tmp_path / "played.mid")
+        assert main(["score-hits", str(a), str(b), "--json"]) == 0
+        result = json.loads(capsys.readouterr().out)
+        p, r, f = direct_mir_eval(load_midi(a), load_midi(b), 0.05)
+        assert (result["precision"], result["recall"], result["f1"]) == pytest.approx((p, r, f))

@@ -53,6 +53,7 @@ FLANGE_OFFSET = (0.0, 0.0, 0.107)  # link8: the flange, where the hand mounts
 
 Q_MIN = np.array([-2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973])
 Q_MAX = np.array([2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973])
+# MuJoCo has no joint velocity limits; these bound the planner's trajectories (the arm optimiser).
 DQ_MAX = np.array([2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61])
 TAU_MAX = np.array([87.0, 87, 87, 87, 12, 12, 12])
 KP = np.array([4500.0, 4500, 3500, 3500, 2000, 2000, 2000])
