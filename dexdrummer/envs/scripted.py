@@ -15,7 +15,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from dexdrummer.envs.ik import AxisTarget, solve_site_ik
+from dexdrummer.envs.ik import solve_site_ik
+from dexdrummer.envs.models.drumstick import BEAD_RADIUS
 from dexdrummer.envs.models.panda import KP as PANDA_KP
 from dexdrummer.envs.models.panda import KV as PANDA_KV
 
@@ -43,24 +44,14 @@ def plan_stroke(task: SongTask, physics, hand: int, piece: str, lift: float = 0.
     # The grasp sites ride on the palm at the settled stick's tip and fulcrum (the stick itself is
     # a free body, which arm joints do not move kinematically).
     tip_site = int(task._grasp_tip_site[hand])
-    fulcrum_site = int(task._grasp_fulcrum_site[hand])
-    palm_site = int(task._palm_site[hand])
     point = np.asarray(layout.strike_point)
     normal = np.asarray(layout.normal)
-    base = np.array([0.0, (-1 if hand == 0 else 1) * task.cfg.arm_spacing / 2])
-    forward = np.r_[point[:2] - base, 0.0]
-    forward /= np.linalg.norm(forward)
-    pitch = np.radians(pitch_deg)
-    axis = np.cos(pitch) * forward - np.sin(pitch) * np.array([0, 0, 1.0])
-    axes = (AxisTarget(fulcrum_site, axis, 0.5, to_site=tip_site),
-            AxisTarget(palm_site, np.array([0.0, 0.35 if hand == 0 else -0.35, -1.0]), 0.15, axis=0))
+    axes = task.stick_pose_targets(hand, point, pitch_deg)
     # The tip site is the bead's centre: the bead's surface touches the head one radius earlier.
-    from dexdrummer.envs.models.drumstick import BEAD_RADIUS
-
     rest = task.settled.qpos[task._arm_joint_qadr[hand]]
     q_top, _ = solve_site_ik(m, d, joint_ids, tip_site, point + normal * (lift + BEAD_RADIUS), axes, rest_q=rest)
-    q_bottom, err = solve_site_ik(m, d, joint_ids, tip_site, point + normal * (BEAD_RADIUS - press), axes,
-                                  rest_q=q_top, restarts=0)
+    q_bottom, _ = solve_site_ik(m, d, joint_ids, tip_site, point + normal * (BEAD_RADIUS - press), axes,
+                                rest_q=q_top, restarts=0)
     return Stroke(hand, piece, q_top, q_bottom)
 
 

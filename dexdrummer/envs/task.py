@@ -10,6 +10,7 @@ privileged ``info`` quantities the reward transforms read.
 from __future__ import annotations
 
 import logging
+from collections import Counter
 
 import mujoco
 import numpy as np
@@ -26,7 +27,7 @@ from dexdrummer.envs.models.arena import DrumStage
 from dexdrummer.envs.models.drum_kit import HIT_RGBA, DrumKit
 from dexdrummer.kit import PIECE_INDEX, PIECES, get_mapping, load_kit_layout
 from dexdrummer.music.library import resolve_song
-from dexdrummer.music.score import Score
+from dexdrummer.music.score import Hit, Score
 from dexdrummer.planning.placeholder import placeholder_plan
 from dexdrummer.planning.types import StickPlan
 
@@ -38,7 +39,6 @@ START_REACH = (0.57, 0.055, 0.615)  # forward, inward of the arm's base, height 
 START_HEIGHT = 0.12  # the stick tip starts this far above that point
 START_PITCH_DEG = 25.0  # and points down toward the kit by this much
 READY_Q = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.785])
-FINGERTIP_JOINTS = ("1_4", "2_4", "3_4", "4_4", "5_4")
 
 
 def build_score(cfg: TaskConfig, piece_names: tuple[str, ...]) -> tuple[Score, dict[str, int]]:
@@ -47,17 +47,12 @@ def build_score(cfg: TaskConfig, piece_names: tuple[str, ...]) -> tuple[Score, d
     score = resolve_song(cfg.song, mapping).stretch(cfg.tempo_factor)
     score = score.segment(cfg.segment_start_s, cfg.segment_duration_s)
     score = score.merge_flams(cfg.flam_window_s)
-    dropped: dict[str, int] = {}
-    for h in score:
-        if h.piece not in piece_names:
-            dropped[h.piece] = dropped.get(h.piece, 0) + 1
+    kept = [h for h in score if h.piece in piece_names]
+    dropped = dict(Counter(h.piece for h in score if h.piece not in piece_names))
     if dropped:
         log.warning("kit %s has no %s: %d hits dropped", cfg.kit, ", ".join(dropped), sum(dropped.values()))
-    kept = Score.from_arrays([h.time_s + cfg.lead_in_s for h in score if h.piece in piece_names],
-                             [h.piece for h in score if h.piece in piece_names],
-                             [h.velocity for h in score if h.piece in piece_names],
-                             name=score.name, tempo_bpm=score.tempo_bpm, end_s=score.end_s + cfg.lead_in_s)
-    return kept, dropped
+    shifted = tuple(Hit(h.time_s + cfg.lead_in_s, h.piece, h.velocity) for h in kept)
+    return Score(shifted, score.name, score.tempo_bpm, score.end_s + cfg.lead_in_s), dropped
 
 
 class SongTask(composer.Task):
@@ -73,7 +68,7 @@ class SongTask(composer.Task):
         self.grasp_spec = grasp_lib.load_grasp(cfg.grasp)
 
         ys = [-cfg.arm_spacing / 2, cfg.arm_spacing / 2][: self.n_hands]
-        self._arena = DrumStage(pedestal_height=cfg.pedestal_height - 0.0, arm_y=ys)
+        self._arena = DrumStage(pedestal_height=cfg.pedestal_height, arm_y=ys)
         self._arena.mjcf_model.option.set_attributes(**contact.PHYSICS_OPTIONS)
         self._arena.mjcf_model.option.timestep = cfg.physics_timestep
         self.kit = DrumKit(self.layout)
@@ -194,11 +189,11 @@ class SongTask(composer.Task):
                 for g in np.flatnonzero(m.geom_bodyid == body):
                     self._finger_of_geom[g] = f - 1
                     self._hand_of_geom[g] = h
-            for name in ("2_3",):  # the index's middle phalanx carries the fulcrum in this grip
-                body = physics.bind(hand.body(name)).element_id
-                for g in np.flatnonzero(m.geom_bodyid == body):
-                    self._finger_of_geom[g] = 1
-                    self._hand_of_geom[g] = h
+            # The index's middle phalanx carries the fulcrum in this grip: it counts as the index.
+            body = physics.bind(hand.body("2_3")).element_id
+            for g in np.flatnonzero(m.geom_bodyid == body):
+                self._finger_of_geom[g] = 1
+                self._hand_of_geom[g] = h
         self._stick_hand_of_geom = np.full(m.ngeom, -1, dtype=np.int64)
         for h, geoms in enumerate(self._stick_geoms):
             self._stick_hand_of_geom[geoms] = h
@@ -212,8 +207,6 @@ class SongTask(composer.Task):
         self._grip_count = np.zeros(grip_adr.size)
         self._hits = HitDetector(m.ptr, self._stick_geoms, self._stick_body, self._surface_geom, self.cfg.debounce_s,
                                  contact_sensors=sensor_adr)
-        self._nominal_gain = m.actuator_gainprm[:, 0].copy()
-        self._nominal_bias = m.actuator_biasprm[:, :3].copy()
         self._nominal_friction = m.geom_friction[self._stick_geom_ids, 0].copy()
         self._bound = True
 
@@ -224,25 +217,29 @@ class SongTask(composer.Task):
         m, d = physics.model.ptr, physics.data.ptr
         q_start = np.zeros((self.n_hands, 7))
         homes = self._home_points()
-        for h, (arm, hand) in enumerate(zip(self.arms, self.hands)):
+        for h, arm in enumerate(self.arms):
             joint_ids = physics.bind(arm.joints).element_id
             d.qpos[m.jnt_qposadr[joint_ids]] = READY_Q
-            tip_site, fulcrum_site = int(self._grasp_tip_site[h]), int(self._grasp_fulcrum_site[h])
             target = homes[h] + np.array([0.0, 0.0, START_HEIGHT])
-            base = np.array([0.0, (-1 if h == 0 else 1) * self.cfg.arm_spacing / 2])
-            forward = np.r_[target[:2] - base, 0.0]
-            forward /= np.linalg.norm(forward)
-            pitch = np.radians(START_PITCH_DEG)
-            axis = np.cos(pitch) * forward + np.array([0, 0, -np.sin(pitch)])
-            palm_site = int(self._palm_site[h])
-            axes = (AxisTarget(fulcrum_site, axis, 0.5, to_site=tip_site),
-                    # a drummer's palm faces down and a little inward
-                    AxisTarget(palm_site, np.array([0.0, 0.35 if h == 0 else -0.35, -1.0]), 0.15, axis=0))
-            q, err = solve_site_ik(m, d, joint_ids, tip_site, target, axes, rest_q=READY_Q)
+            q, err = solve_site_ik(m, d, joint_ids, int(self._grasp_tip_site[h]), target,
+                                   self.stick_pose_targets(h, target), rest_q=READY_Q)
             if err > 0.02:
                 log.warning("starting pose of the %s hand is %.0f mm from its target", HAND_NAMES[h], err * 1000)
             q_start[h] = q
         return q_start
+
+    def stick_pose_targets(self, hand: int, tip_point, pitch_deg: float = START_PITCH_DEG) -> tuple[AxisTarget, ...]:
+        """How a stick should point to strike at ``tip_point``: away from its arm's base and down
+        by ``pitch_deg``, with the palm facing down and a little inward, as a drummer's does.
+        For inverse kinematics on the grasp sites (``_grasp_tip_site`` is the position target)."""
+        base = np.array([0.0, (-1 if hand == 0 else 1) * self.cfg.arm_spacing / 2])
+        forward = np.r_[np.asarray(tip_point)[:2] - base, 0.0]
+        forward /= np.linalg.norm(forward)
+        pitch = np.radians(pitch_deg)
+        axis = np.cos(pitch) * forward - np.sin(pitch) * np.array([0.0, 0.0, 1.0])
+        palm_down = np.array([0.0, 0.35 if hand == 0 else -0.35, -1.0])
+        return (AxisTarget(int(self._grasp_fulcrum_site[hand]), axis, 0.5, to_site=int(self._grasp_tip_site[hand])),
+                AxisTarget(int(self._palm_site[hand]), palm_down, 0.15, axis=0))
 
     def _home_points(self) -> np.ndarray:
         """Where each stick tip starts (below ``START_HEIGHT``): the same place relative to each
