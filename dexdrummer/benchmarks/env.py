@@ -12,7 +12,6 @@ from __future__ import annotations
 import time
 
 import mujoco
-import numpy as np
 import torch
 
 TASKS = ("unimanual_exercise", "bimanual_song")

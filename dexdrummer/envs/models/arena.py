@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-from dm_control import composer, mjcf
+from dm_control import composer
 
 from dexdrummer.envs.models import contact
 

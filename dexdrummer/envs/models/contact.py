@@ -33,3 +33,12 @@ CYMBAL = dict(condim=3, friction=(0.4, 0.005, 0.0001), solref=(0.006, 0.3), soli
 # Physics options of the recipe that held a stick through strikes.
 PHYSICS_OPTIONS = dict(timestep=0.001, integrator="implicitfast", cone="elliptic", noslip_iterations=5,
                        impratio=1)
+
+
+def add_position_servo(root, name: str, joint, kp: float, kv: float, ctrlrange, force: float):
+    """A position servo as MuJoCo's ``general`` actuator (Menagerie's form): force =
+    kp (target - q) - kv qdot, clipped to +-force. Its gains live in ``gainprm``/``biasprm``,
+    where the grasp's relock and the gain variation change them at run time."""
+    return root.actuator.add("general", name=name, joint=joint, biastype="affine", gainprm=(kp,),
+                             biasprm=(0, -kp, -kv), ctrlrange=tuple(ctrlrange), ctrllimited=True,
+                             forcerange=(-force, force), forcelimited=True)

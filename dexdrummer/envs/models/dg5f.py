@@ -120,7 +120,7 @@ class DG5F(composer.Entity):
         self._palm_site = palm.add("site", name="palm_centre", pos=(0.028, 0, 0.04), size=(0.005,), group=3)
 
         self._joints, self._actuators, self._tips, self._pads, self._touch = [], [], {}, {}, {}
-        self._flex_actuators, self._bodies = [], {}
+        self._bodies = {}
         for f in sorted(FINGERS):
             parent = palm
             for k, spec in enumerate(FINGERS[f]):
@@ -138,12 +138,8 @@ class DG5F(composer.Entity):
                     kp, kv, force = FLEX_KP, FLEX_KV, FLEX_FORCE[f]
                 else:
                     kp, kv, force = POSE_KP, POSE_KV, POSE_FORCE
-                act = root.actuator.add("general", name=f"act_{spec.name}", joint=joint, biastype="affine",
-                                        gainprm=(kp,), biasprm=(0, -kp, -kv), ctrlrange=spec.range,
-                                        ctrllimited=True, forcerange=(-force, force), forcelimited=True)
+                act = contact.add_position_servo(root, f"act_{spec.name}", joint, kp, kv, spec.range, force)
                 self._actuators.append(act)
-                if spec.kind == "flex":
-                    self._flex_actuators.append(act)
                 parent = body
             tip = np.asarray(FINGERS[f][-1].link_to) * m
             self._tips[f] = parent.add("site", name=f"tip_{f}", pos=tuple(tip), size=(0.006,), group=3)
@@ -168,10 +164,6 @@ class DG5F(composer.Entity):
     @property
     def actuators(self):
         return tuple(self._actuators)
-
-    @property
-    def flex_actuators(self):
-        return tuple(self._flex_actuators)
 
     @property
     def palm(self):

@@ -98,14 +98,10 @@ class Panda(composer.Entity):
             body.add("geom", name=f"link{i}_geom", type="capsule", fromto=(*p0, *p1), size=(r,),
                      rgba=rgba, **contact.ARM)
             self._joints.append(joint)
-            self._actuators.append(root.actuator.add(
-                "general", name=f"actuator{i}", joint=joint, biastype="affine",
-                gainprm=(KP[i - 1],), biasprm=(0, -KP[i - 1], -KV[i - 1]),
-                ctrlrange=(Q_MIN[i - 1], Q_MAX[i - 1]), ctrllimited=True,
-                forcerange=(-TAU_MAX[i - 1], TAU_MAX[i - 1]), forcelimited=True))
+            self._actuators.append(contact.add_position_servo(
+                root, f"actuator{i}", joint, KP[i - 1], KV[i - 1], (Q_MIN[i - 1], Q_MAX[i - 1]), TAU_MAX[i - 1]))
             parent = body
         self._flange = parent.add("site", name="flange", pos=FLANGE_OFFSET, size=(0.01,), group=3)
-        self._base = base
 
     @property
     def mjcf_model(self):
