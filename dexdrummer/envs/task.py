@@ -310,7 +310,7 @@ class SongTask(composer.Task):
                 a = acts[k]
                 m.actuator_gainprm[a, 0] = kp
                 m.actuator_biasprm[a, 1] = -kp
-                m.actuator_biasprm[a, 2] = -kp / 100.0
+                m.actuator_biasprm[a, 2] = -kp / 100.0  # kv: the closing servos' damping ratio kept
                 m.actuator_forcerange[a] *= spec.relock_force_scale
             targets[h] = np.where(flex, q + tau / kp, d.ctrl[acts])
             d.ctrl[acts] = targets[h]
