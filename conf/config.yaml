@@ -3,6 +3,7 @@
 #   dexdrummer config task=bimanual_song song=funk_hard tempo_factor=2
 defaults:
   - task: bimanual_song   # the stage: conf/task/{bimanual_song,unimanual_exercise,unimanual_two_drum}.yaml
+  - reward: paper         # the reward terms: conf/reward/{paper,arm_driven}.yaml
   - _self_
 
 # Shortcuts into the task: null keeps the task's own value.

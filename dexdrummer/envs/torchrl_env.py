@@ -97,14 +97,21 @@ class DrumEnv(EnvBase):
         return torch.as_tensor(self.task.hold_action(), dtype=torch.float32)
 
 
-def make_env(cfg: Mapping[str, Any] | TaskConfig, seed: int | None = None, transforms: bool = True) -> EnvBase:
+def make_env(cfg: Mapping[str, Any] | TaskConfig, seed: int | None = None, transforms: bool = True,
+             reward: Mapping[str, Any] | None = None) -> EnvBase:
     """The whole environment of a task config: the stage with its observations concatenated
-    into ``"observation"`` (in Table II's order; the named keys stay)."""
+    into ``"observation"`` (in Table II's order; the named keys stay), and with ``reward`` (a
+    ``conf/reward`` mapping) its reward terms."""
     task_cfg = cfg if isinstance(cfg, TaskConfig) else TaskConfig.from_dict(cfg)
     env = DrumEnv(task_cfg, seed=seed)
     if not transforms:
         return env
-    return TransformedEnv(env, CatTensors(list(OBSERVATION_KEYS), "observation", del_keys=False))
+    env = TransformedEnv(env, CatTensors(list(OBSERVATION_KEYS), "observation", del_keys=False))
+    if reward is not None:
+        from dexdrummer.rewards import make_reward
+
+        env.append_transform(make_reward(reward))
+    return env
 
 
 class SleepyParallelEnv(ParallelEnv):
