@@ -27,3 +27,4 @@ arm_spacing: 0.44
 variation:
   stick_friction: 0.0      # half-width of a uniform variation per episode
   gain_scale: 0.0
+  per: episode             # episode: drawn at every reset; env: drawn once per environment and kept

@@ -14,6 +14,13 @@ class VariationConfig:
 
     stick_friction: float = 0.0  # added to the friction coefficient
     gain_scale: float = 0.0  # relative, on every servo's gains
+    per: str = "episode"  # "episode": drawn at every reset; "env": drawn once and kept (the paper)
+
+    def __post_init__(self) -> None:
+        if self.per not in ("episode", "env"):
+            raise ConfigError(f"task.variation.per must be 'episode' or 'env', not {self.per!r}")
+        if self.stick_friction < 0 or not 0 <= self.gain_scale < 1:
+            raise ConfigError("task.variation: stick_friction must be >= 0 and gain_scale in [0, 1)")
 
 
 @dataclass(frozen=True)

@@ -115,6 +115,7 @@ class SongTask(composer.Task):
         self._settled: grasp_lib.SettledGrasp | None = None
         self.plan: StickPlan | None = None
         self.stick_kit_contact = True
+        self._kept_variation: tuple[float, float] | None = None  # (friction offset, gain scale)
 
     # Model ---------------------------------------------------------------------------------------
 
@@ -400,8 +401,11 @@ class SongTask(composer.Task):
         self._start_episode(physics, friction_offset=0.0, gain_scale=1.0)
 
     def initialize_episode(self, physics, random_state):
-        scale = self._gain_dist(random_state=random_state) if self._gain_dist else 1.0
-        df = self._friction_dist(random_state=random_state) if self._friction_dist else 0.0
+        if self.cfg.variation.per == "episode" or self._kept_variation is None:
+            scale = self._gain_dist(random_state=random_state) if self._gain_dist else 1.0
+            df = self._friction_dist(random_state=random_state) if self._friction_dist else 0.0
+            self._kept_variation = (df, scale)
+        df, scale = self._kept_variation
         self._start_episode(physics, friction_offset=df, gain_scale=scale)
 
     def _start_episode(self, physics, friction_offset: float, gain_scale: float) -> None:
@@ -711,6 +715,7 @@ class SongTask(composer.Task):
             "step_hits": step_hits,
             "n_step_hits": np.array([len(self._step_hits)], dtype=np.int64),
             "fulcrum_drift": self._drift.copy(),
+            "stick_kit_contact": np.array([self.stick_kit_contact]),
         }
 
     def info_shapes(self) -> dict[str, tuple[tuple[int, ...], type]]:
@@ -720,7 +725,8 @@ class SongTask(composer.Task):
                 "fulcrum_pos": ((n, 3), f), "arm_qfrc": ((n, 7), f), "arm_qvel": ((n, 7), f),
                 "stick_grasped": ((n,), b), "stick_tip_pos": ((n, 3), f), "stick_tail_pos": ((n, 3), f),
                 "stick_tip_ref": ((n, 3), f), "stick_tail_ref": ((n, 3), f), "correct_hits": ((1,), i),
-                "step_hits": ((2 * n, 4), f), "n_step_hits": ((1,), i), "fulcrum_drift": ((n,), f)}
+                "step_hits": ((2 * n, 4), f), "n_step_hits": ((1,), i), "fulcrum_drift": ((n,), f),
+                "stick_kit_contact": ((1,), b)}
 
     # Rewards and termination: rewards are TorchRL transforms (dexdrummer.rewards) -------------
 

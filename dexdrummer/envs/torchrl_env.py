@@ -22,6 +22,7 @@ from torchrl.envs import CatTensors, EnvBase, ParallelEnv, TransformedEnv
 
 from dexdrummer.envs.composer_env import make_composer_env
 from dexdrummer.envs.config import TaskConfig
+from dexdrummer.envs.keys import CONTACT_SWITCH_KEY
 
 OBSERVATION_KEYS: tuple[str, ...] = ("arm_qpos", "hand_qpos", "stick_head_pos", "stick_tail_pos", "plan_stick_head",
                                      "plan_stick_tail", "stick_grasped", "prev_drum", "next_drum",
@@ -49,6 +50,10 @@ class DrumEnv(EnvBase):
         self.observation_spec = Composite(obs, device=device)
         self.action_spec = Bounded(-1.0, 1.0, shape=(self.task.action_dim,), dtype=torch.float32, device=device)
         self.reward_spec = Unbounded(shape=(1,), dtype=torch.float32, device=device)
+        # The contact switch is an input every worker of a ParallelEnv carries (its buffers follow
+        # the workers' specs); the env reports its current value with every step.
+        self.state_spec = Composite({CONTACT_SWITCH_KEY: Binary(1, shape=(1,), dtype=torch.bool, device=device)},
+                                    device=device)
         self.done_spec = Composite(
             done=Binary(1, shape=(1,), dtype=torch.bool, device=device),
             terminated=Binary(1, shape=(1,), dtype=torch.bool, device=device),
@@ -73,11 +78,16 @@ class DrumEnv(EnvBase):
         ts = self._env.reset()
         false = torch.zeros(1, dtype=torch.bool)
         return TensorDict({**self._observation(ts.observation), "done": false, "terminated": false.clone(),
-                           "truncated": false.clone()}, batch_size=self.batch_size, device=self.device)
+                           "truncated": false.clone(),
+                           CONTACT_SWITCH_KEY: torch.tensor([self.task.stick_kit_contact])},
+                          batch_size=self.batch_size, device=self.device)
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         action = tensordict.get("action").detach().cpu().numpy().astype(np.float64)
         physics = self._env.physics
+        contact = tensordict.get(CONTACT_SWITCH_KEY, None)  # the contact curriculum's switch, if any
+        if contact is not None and bool(contact.reshape(-1)[0]) != self.task.stick_kit_contact:
+            self.task.set_stick_kit_contact(physics, bool(contact.reshape(-1)[0]))
         # The task's own control step (its composer hooks, MuJoCo stepped directly): see
         # SongTask.control_step for why composer's step loop is bypassed here.
         done = self.task.control_step(physics, action, self._env.random_state)
@@ -86,7 +96,9 @@ class DrumEnv(EnvBase):
         return TensorDict({**self._observation(self.task.observation(physics)),
                            "reward": torch.zeros(1, dtype=torch.float32),
                            "done": torch.tensor([done]), "terminated": torch.tensor([terminated]),
-                           "truncated": torch.tensor([truncated])}, batch_size=self.batch_size, device=self.device)
+                           "truncated": torch.tensor([truncated]),
+                           CONTACT_SWITCH_KEY: torch.tensor([self.task.stick_kit_contact])},
+                          batch_size=self.batch_size, device=self.device)
 
     def _set_seed(self, seed: int | None) -> int | None:
         self._env.random_state.seed(seed)
