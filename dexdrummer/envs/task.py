@@ -39,6 +39,9 @@ START_REACH = (0.57, 0.055, 0.615)  # forward, inward of the arm's base, height 
 START_HEIGHT = 0.12  # the stick tip starts this far above that point
 START_PITCH_DEG = 25.0  # and points down toward the kit by this much
 READY_Q = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.785])
+# Hand links whose contact with the stick is sensed: thumb tip, index middle and tip, then the tips of
+# the middle, ring and little fingers (SongTask._fingers maps them onto the five fingers).
+GRIP_LINKS = ("1_4", "2_3", "2_4", "3_4", "4_4", "5_4")
 
 
 def build_score(cfg: TaskConfig, piece_names: tuple[str, ...]) -> tuple[Score, dict[str, int]]:
@@ -72,7 +75,7 @@ class SongTask(composer.Task):
         self._arena.mjcf_model.option.set_attributes(**contact.PHYSICS_OPTIONS)
         self._arena.mjcf_model.option.timestep = cfg.physics_timestep
         self.kit = DrumKit(self.layout)
-        self._arena.attach(self.kit)
+        self._kit_frame = self._arena.attach(self.kit)
         self.arms, self.hands, self.sticks, self._welds = [], [], [], []
         for h in range(self.n_hands):
             side = HAND_NAMES[h]
@@ -97,12 +100,17 @@ class SongTask(composer.Task):
             "contact", name=f"hit_{HAND_NAMES[h]}_{piece}", body1=self.sticks[h].body,
             geom2=self.kit.surfaces[piece], data="found", num=1) for piece in self.layout.piece_names]
             for h in range(self.n_hands)]
-        # And per hand, stick against the thumb's distal link and the index's middle and distal links:
-        # "thumb and index touching" is judged over a whole control step, so that the millisecond a
-        # finger bounces off the stick at an impact does not count as a lost grasp.
+        # One per stick against the whole kit: a single number to read at every physics step.
+        self._any_hit_sensors = [self._arena.mjcf_model.sensor.add(
+            "contact", name=f"hit_{HAND_NAMES[h]}_any", body1=self.sticks[h].body, subtree2=self._kit_frame,
+            data="found", num=1) for h in range(self.n_hands)]
+        # And per hand, stick against each fingertip link (and the index's middle phalanx, which
+        # carries the fulcrum in this grip): fingertip contacts, and "thumb and index touching",
+        # which is judged over a whole control step so that the millisecond a finger bounces off
+        # the stick at an impact does not count as a lost grasp.
         self._grip_sensors = [[self._arena.mjcf_model.sensor.add(
             "contact", name=f"grip_{HAND_NAMES[h]}_{link}", body1=self.sticks[h].body,
-            body2=self.hands[h].body(link), data="found", num=1) for link in ("1_4", "2_3", "2_4")]
+            body2=self.hands[h].body(link), data="found", num=1) for link in GRIP_LINKS]
             for h in range(self.n_hands)]
 
         self._friction_dist = (distributions.Uniform(-cfg.variation.stick_friction, cfg.variation.stick_friction)
@@ -181,23 +189,6 @@ class SongTask(composer.Task):
         self._light_geom = {p: physics.bind(g).element_id for p, g in self.kit.lights.items()}
         self._stick_geom_ids = np.concatenate(self._stick_geoms)
         self._kit_geom_ids = np.array(list(self._surface_geom.values()))
-        # Which hand geom belongs to which finger, for fingertip contacts and "thumb and index touching".
-        self._finger_of_geom = np.full(m.ngeom, -1, dtype=np.int64)
-        self._hand_of_geom = np.full(m.ngeom, -1, dtype=np.int64)
-        for h, hand in enumerate(self.hands):
-            for f in range(1, 6):
-                body = physics.bind(hand.body(f"{f}_4")).element_id
-                for g in np.flatnonzero(m.geom_bodyid == body):
-                    self._finger_of_geom[g] = f - 1
-                    self._hand_of_geom[g] = h
-            # The index's middle phalanx carries the fulcrum in this grip: it counts as the index.
-            body = physics.bind(hand.body("2_3")).element_id
-            for g in np.flatnonzero(m.geom_bodyid == body):
-                self._finger_of_geom[g] = 1
-                self._hand_of_geom[g] = h
-        self._stick_hand_of_geom = np.full(m.ngeom, -1, dtype=np.int64)
-        for h, geoms in enumerate(self._stick_geoms):
-            self._stick_hand_of_geom[geoms] = h
         sensor_adr = np.array([[m.sensor_adr[physics.bind(sen).element_id] for sen in row]
                                for row in self._contact_sensors])
         grip_adr = np.array([[m.sensor_adr[physics.bind(sen).element_id] for sen in row]
@@ -206,6 +197,8 @@ class SongTask(composer.Task):
         assert np.all(np.diff(grip_adr.reshape(-1)) == 1)
         self._grip_slice = slice(int(grip_adr.min()), int(grip_adr.max()) + 1)
         self._grip_count = np.zeros(grip_adr.size)
+        any_adr = [int(m.sensor_adr[physics.bind(sen).element_id]) for sen in self._any_hit_sensors]
+        self._any_hit_first, self._any_hit_last = any_adr[0], any_adr[-1]
         self._hits = HitDetector(m.ptr, self._stick_geoms, self._stick_body, self._surface_geom, self.cfg.debounce_s,
                                  contact_sensors=sensor_adr)
         self._nominal_friction = m.geom_friction[self._stick_geom_ids, 0].copy()
@@ -440,6 +433,7 @@ class SongTask(composer.Task):
         self._grip_count[:] = 0.0
         mujoco.mj_forward(m.ptr, d.ptr)  # contacts of the restored state, for the grasp state
         self._update_grasp_state(physics)
+        self._update_score_state(0.0)
 
     def _make_plan(self, physics) -> StickPlan:
         d = physics.data
@@ -541,6 +535,7 @@ class SongTask(composer.Task):
     def after_step(self, physics, random_state):
         self._step += 1
         self._update_grasp_state(physics)
+        self._update_score_state(physics.data.time)
         self.dropped |= self._drift > self.cfg.drop_radius
 
     def _update_grasp_state(self, physics) -> None:
@@ -550,10 +545,8 @@ class SongTask(composer.Task):
         and index touching the stick during the step (grasp_probe.md, "What counts as held")."""
         self._touch = self.finger_contacts(physics)
         self._drift = self.fulcrum_drift(physics)
-        seen = np.maximum(self._grip_count, physics.data.sensordata[self._grip_slice]) > 0
-        grip = seen.reshape(self.n_hands, 3)
-        thumb, index = grip[:, 0], grip[:, 1] | grip[:, 2]
-        self._held = (self._drift <= self.grasp_spec.held_radius) & thumb & index
+        seen = self._fingers(np.maximum(self._grip_count, physics.data.sensordata[self._grip_slice]) > 0)
+        self._held = (self._drift <= self.grasp_spec.held_radius) & seen[:, 0] & seen[:, 1]
 
     def control_step(self, physics, action, random_state) -> bool:
         """One control step with the task's own hooks, stepping MuJoCo directly.
@@ -570,7 +563,7 @@ class SongTask(composer.Task):
         n_pd = self.cfg.n_substeps // pd
         hits = self._hits
         sensordata, grip, count = d.sensordata, self._grip_slice, self._grip_count
-        hit_sensors = hits.sensor_slice
+        first, last = self._any_hit_first, self._any_hit_last
         for k in range(1, n_pd + 1):
             frac = k / n_pd if self.cfg.pd_interpolate else 1.0
             d.ctrl[:] = self._cmd_prev + frac * (self._cmd_next - self._cmd_prev)
@@ -579,7 +572,7 @@ class SongTask(composer.Task):
             for _ in range(pd):
                 mujoco.mj_step(m, d)
                 # The hot path: nothing touches a surface now and nothing did a step ago.
-                if hits.touching_any or sensordata[hit_sensors].any():
+                if hits.touching_any or sensordata[first] or sensordata[last]:
                     new = hits.update(m, d)
                     if new:
                         self._on_hits(physics, new)
@@ -601,19 +594,13 @@ class SongTask(composer.Task):
         return np.linalg.norm(rel[:, :3] - self._settled.fulcrum_in_palm, axis=1)
 
     def finger_contacts(self, physics) -> np.ndarray:
-        """(n_hands, 5) bool: which fingers (thumb..little) touch their stick at the distal link."""
-        d = physics.data
-        out = np.zeros((self.n_hands, 5), dtype=bool)
-        ncon = d.ncon
-        if ncon:
-            geoms = d.contact.geom[:ncon]
-            for a, b in ((0, 1), (1, 0)):
-                sh = self._stick_hand_of_geom[geoms[:, a]]
-                fh = self._hand_of_geom[geoms[:, b]]
-                f = self._finger_of_geom[geoms[:, b]]
-                ok = (sh >= 0) & (sh == fh) & (f >= 0)
-                out[sh[ok], f[ok]] = True
-        return out
+        """(n_hands, 5) bool: which fingers (thumb..little) touch their stick now."""
+        return self._fingers(physics.data.sensordata[self._grip_slice] > 0)
+
+    def _fingers(self, link_touch: np.ndarray) -> np.ndarray:
+        """Per-link contact flags (GRIP_LINKS order, all hands) to (n_hands, 5) per finger."""
+        t = link_touch.reshape(self.n_hands, len(GRIP_LINKS))
+        return np.stack([t[:, 0], t[:, 1] | t[:, 2], t[:, 3], t[:, 4], t[:, 5]], axis=1)
 
     def stick_held(self, physics) -> np.ndarray:
         """(n_hands,) bool: whether each stick was held over the last control step."""
@@ -622,8 +609,6 @@ class SongTask(composer.Task):
     # Observations --------------------------------------------------------------------------------
 
     def _build_observables(self):
-        L = self.cfg.lookahead
-
         def arm_qpos(physics):
             return physics.data.qpos[self._arm_joint_qadr].reshape(-1)
 
@@ -636,25 +621,24 @@ class SongTask(composer.Task):
         def stick_tail_pos(physics):
             return physics.data.site_xpos[self._tail_site].reshape(-1)
 
+        # The rest is computed once per control step, in _update_step_state.
         def plan_stick_head(physics):
-            return self.plan.window(self._step, L)[0].reshape(-1)
+            return self._plan_ahead[0].reshape(-1)
 
         def plan_stick_tail(physics):
-            return self.plan.window(self._step, L)[1].reshape(-1)
+            return self._plan_ahead[1].reshape(-1)
 
         def stick_grasped(physics):
             return self._held.astype(np.float64)
 
         def prev_drum(physics):
-            return self._drum_one_hot(physics.data.time, previous=True)
+            return self._prev_drum
 
         def next_drum(physics):
-            return self._drum_one_hot(physics.data.time, previous=False)
+            return self._next_drum
 
         def time_to_next_hit(physics):
-            t = physics.data.time
-            k = np.searchsorted(self._target_t, t, side="right")
-            return np.array([self._target_t[k] - t if k < len(self._target_t) else self.episode_s - t])
+            return self._time_to_next
 
         obs = {}
         for name, fn in (("arm_qpos", arm_qpos), ("hand_qpos", hand_qpos), ("stick_head_pos", stick_head_pos),
@@ -673,13 +657,17 @@ class SongTask(composer.Task):
                 "plan_stick_head": 3 * n * L, "plan_stick_tail": 3 * n * L, "stick_grasped": n,
                 "prev_drum": 7, "next_drum": 7, "time_to_next_hit": 1}
 
-    def _drum_one_hot(self, t: float, previous: bool) -> np.ndarray:
-        """The piece(s) of the last target hit at or before ``t`` (or the next after it); simultaneous
-        hits set several entries."""
-        k = np.searchsorted(self._target_t, t, side="right") - (1 if previous else 0)
-        if 0 <= k < len(self._target_t):
-            return self._onehot_at[k]
-        return np.zeros(len(PIECES))
+    def _update_score_state(self, t: float) -> None:
+        """The plan ahead and the score around time ``t``: the piece(s) of the last target hit at or
+        before ``t`` and of the next one (simultaneous hits set several entries), and the time to it."""
+        self._plan_ahead = self.plan.window(self._step, self.cfg.lookahead)
+        tip_ref, tail_ref = self.plan.window(self._step - 1, 1)
+        self._plan_ref = (tip_ref[:, 0], tail_ref[:, 0])
+        k = int(np.searchsorted(self._target_t, t, side="right"))  # the next target hit
+        none = np.zeros(len(PIECES))
+        self._prev_drum = self._onehot_at[k - 1] if k > 0 else none
+        self._next_drum = self._onehot_at[k] if k < len(self._target_t) else none
+        self._time_to_next = np.array([self._target_t[k] - t if k < len(self._target_t) else self.episode_s - t])
 
     def _chord_one_hots(self) -> np.ndarray:
         """For each target hit, the one-hot of every piece struck at the same time."""
@@ -694,7 +682,7 @@ class SongTask(composer.Task):
     def info(self, physics) -> dict[str, np.ndarray]:
         d = physics.data
         touch, held = self._touch, self._held
-        tip_ref, tail_ref = self.plan.window(self._step - 1, 1)
+        tip_ref, tail_ref = self._plan_ref
         k_max = 2 * self.n_hands
         step_hits = np.full((k_max, 4), -1.0)
         for i, hit in enumerate(self._step_hits[:k_max]):
@@ -709,8 +697,8 @@ class SongTask(composer.Task):
             "stick_grasped": held,
             "stick_tip_pos": d.site_xpos[self._tip_site].copy(),
             "stick_tail_pos": d.site_xpos[self._tail_site].copy(),
-            "stick_tip_ref": tip_ref[:, 0].copy(),
-            "stick_tail_ref": tail_ref[:, 0].copy(),
+            "stick_tip_ref": tip_ref.copy(),
+            "stick_tail_ref": tail_ref.copy(),
             "correct_hits": np.array([self._correct_this_step], dtype=np.int64),
             "step_hits": step_hits,
             "n_step_hits": np.array([len(self._step_hits)], dtype=np.int64),

@@ -47,6 +47,11 @@ class DrumEnv(EnvBase):
             else:
                 info[name] = Unbounded(shape=shape, dtype=_TORCH_DTYPE[dtype], device=device)
         obs["info"] = Composite(info, device=device)
+        self._obs_sizes = [dims[k] for k in OBSERVATION_KEYS]
+        self._info_shapes = self.task.info_shapes()
+        self._info_float_keys = [k for k, (_, t) in self._info_shapes.items() if t is np.float32]
+        self._info_other_keys = [k for k, (_, t) in self._info_shapes.items() if t is not np.float32]
+        self._info_float_sizes = [int(np.prod(self._info_shapes[k][0])) for k in self._info_float_keys]
         self.observation_spec = Composite(obs, device=device)
         self.action_spec = Bounded(-1.0, 1.0, shape=(self.task.action_dim,), dtype=torch.float32, device=device)
         self.reward_spec = Unbounded(shape=(1,), dtype=torch.float32, device=device)
@@ -68,10 +73,18 @@ class DrumEnv(EnvBase):
         return self._env.physics
 
     def _observation(self, observation: Mapping[str, np.ndarray]) -> dict[str, torch.Tensor]:
-        out = {k: torch.as_tensor(np.asarray(observation[k], dtype=np.float32).reshape(-1)) for k in OBSERVATION_KEYS}
+        # One float32 buffer per step, split into views: far cheaper than a tensor per key.
+        flat = torch.from_numpy(np.concatenate([np.ravel(observation[k]) for k in OBSERVATION_KEYS])
+                                .astype(np.float32))
+        out = dict(zip(OBSERVATION_KEYS, torch.split(flat, self._obs_sizes)))
         info = self.task.info(self._env.physics)
-        shapes = self.task.info_shapes()
-        out["info"] = {k: torch.as_tensor(np.asarray(v, dtype=shapes[k][1]).reshape(shapes[k][0])) for k, v in info.items()}
+        floats = torch.from_numpy(np.concatenate([np.ravel(info[k]) for k in self._info_float_keys])
+                                  .astype(np.float32))
+        out["info"] = {k: v.view(self._info_shapes[k][0]) for k, v in
+                       zip(self._info_float_keys, torch.split(floats, self._info_float_sizes))}
+        for k in self._info_other_keys:
+            out["info"][k] = torch.from_numpy(np.asarray(info[k], dtype=self._info_shapes[k][1])
+                                              .reshape(self._info_shapes[k][0]))
         return out
 
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs: Any) -> TensorDictBase:
