@@ -1,0 +1,145 @@
+"""Which hand plays which hit: an exact dynamic programme over the hit sequence.
+
+Simultaneous hits go to different hands, no hand strikes again sooner than
+``min_interval_s`` after its last stroke, and among the assignments that play
+the most hits the programme picks the one with the least cost: the distance
+each stick travels between strike points, plus a penalty for every hit played
+with the hands crossed (the right hand left of the left hand) and a small one
+for a hand playing on the far side of the kit. Hits that no assignment can play
+(a third hit at once, or hits faster than two hands allow) are dropped and
+reported by piece.
+
+The state after each hit is the last hit of each hand; a hand whose last stroke
+is older than ``min_interval_s`` only matters through where it is, so such
+states are merged, which keeps the programme small and exact.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass, field
+from typing import Mapping
+
+import numpy as np
+
+from dexdrummer.kit import PIECES
+from dexdrummer.music.score import Score
+
+RIGHT, LEFT = 0, 1
+DROP_COST = 1e6  # a dropped hit outweighs any travel: the programme plays as many hits as it can
+
+
+@dataclass(frozen=True)
+class HandCosts:
+    min_interval_s: float = 0.15  # a hand's fastest repeat after the tempo factor (about 6.7 strokes/s)
+    chord_window_s: float = 1e-6  # hits closer than this are simultaneous
+    travel_per_m: float = 1.0
+    crossing: float = 0.5  # per hit played with the hands crossed
+    far_side: float = 0.05  # per hit a hand plays on the other side of the kit's centre line
+
+
+@dataclass
+class HandAssignment:
+    hand_of_hit: np.ndarray  # (n_hits,), RIGHT, LEFT or -1 for dropped
+    dropped_by_piece: dict[str, int] = field(default_factory=dict)
+    cost: float = 0.0
+
+    @property
+    def n_dropped(self) -> int:
+        return int(np.sum(self.hand_of_hit < 0))
+
+
+def _events(times: np.ndarray, window: float) -> list[list[int]]:
+    events: list[list[int]] = []
+    for i, t in enumerate(times):
+        if events and t - times[events[-1][0]] < window:
+            events[-1].append(i)
+        else:
+            events.append([i])
+    return events
+
+
+def assign_hands(score: Score, strike_points: Mapping[str, tuple[float, float, float]],
+                 start: tuple[tuple[float, float, float], tuple[float, float, float]],
+                 costs: HandCosts = HandCosts()) -> HandAssignment:
+    """Assigns each hit of ``score`` to the right (0) or left (1) hand, exactly.
+
+    Args:
+        strike_points: piece name to where its strokes land (world frame; +y is the robot's left).
+        start: where the right and left stick tips start.
+    """
+    times, pieces = score.times, [PIECES[k] for k in score.piece_indices]
+    n = len(times)
+    pos = np.array([strike_points[p] for p in pieces]) if n else np.zeros((0, 3))
+    start_pos = np.asarray(start, dtype=np.float64)
+
+    def where(last: int, hand: int) -> np.ndarray:
+        return start_pos[hand] if last < 0 else pos[last]
+
+    def key(last_r: int, last_l: int, t_now: float) -> tuple:
+        # A hand idle for longer than its minimum interval is only a position: merge such states.
+        def part(last: int) -> tuple:
+            if last >= 0 and t_now - times[last] < costs.min_interval_s:
+                return ("busy", last)
+            return ("idle", pieces[last] if last >= 0 else None)
+        return part(last_r), part(last_l)
+
+    # states: key -> (cost, last_r, last_l, assignment as a tuple of (hit, hand) pairs)
+    states: dict[tuple, tuple[float, int, int, tuple]] = {key(-1, -1, -np.inf): (0.0, -1, -1, ())}
+    for event in _events(times, costs.chord_window_s):
+        t = times[event[0]]
+        new: dict[tuple, tuple[float, int, int, tuple]] = {}
+
+        def offer(cost, last_r, last_l, assigned):
+            k = key(last_r, last_l, t)
+            if k not in new or cost < new[k][0]:
+                new[k] = (cost, last_r, last_l, assigned)
+
+        for cost, last_r, last_l, assigned in states.values():
+            ready = [last_r < 0 or t - times[last_r] >= costs.min_interval_s - 1e-9,
+                     last_l < 0 or t - times[last_l] >= costs.min_interval_s - 1e-9]
+            # Every way to give this event's hits to the hands: each hit to R, L or dropped,
+            # no hand twice.
+            for choice in _choices(len(event)):
+                if any(h >= 0 and not ready[h] for h in choice):
+                    continue
+                c = cost + DROP_COST * sum(h < 0 for h in choice)
+                lr, ll = last_r, last_l
+                for i, h in zip(event, choice):
+                    if h < 0:
+                        continue
+                    c += costs.travel_per_m * float(np.linalg.norm(pos[i] - where(lr if h == RIGHT else ll, h)))
+                    side = pos[i][1]
+                    if (h == RIGHT and side > 0) or (h == LEFT and side < 0):
+                        c += costs.far_side
+                    if h == RIGHT:
+                        lr = i
+                    else:
+                        ll = i
+                if where(lr, RIGHT)[1] > where(ll, LEFT)[1] + 1e-9:
+                    c += costs.crossing
+                offer(c, lr, ll, assigned + tuple((i, h) for i, h in zip(event, choice)))
+        states = new
+    best_cost, _, _, assigned = min(states.values(), key=lambda s: s[0])
+    hand_of_hit = np.full(n, -1, dtype=np.int64)
+    for i, h in assigned:
+        hand_of_hit[i] = h
+    dropped = Counter(pieces[i] for i in range(n) if hand_of_hit[i] < 0)
+    n_dropped = int(np.sum(hand_of_hit < 0))
+    return HandAssignment(hand_of_hit, dict(dropped), float(best_cost - DROP_COST * n_dropped))
+
+
+def _choices(k: int) -> list[tuple[int, ...]]:
+    """Assignments of ``k`` simultaneous hits to RIGHT, LEFT or dropped (-1), no hand twice."""
+    out = []
+
+    def rec(prefix):
+        if len(prefix) == k:
+            out.append(tuple(prefix))
+            return
+        for h in (RIGHT, LEFT, -1):
+            if h >= 0 and h in prefix:
+                continue
+            rec(prefix + [h])
+    rec([])
+    return out
