@@ -1,6 +1,10 @@
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")  # before anything imports dm_control
+
 from pathlib import Path
 
-import pytest
+import pytest  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 GROOVE_DIR = REPO.parent / "shared" / "data" / "groove_midi_dev"

@@ -28,7 +28,8 @@ from dexdrummer.envs.models.drum_kit import HIT_RGBA, DrumKit
 from dexdrummer.kit import PIECE_INDEX, PIECES, get_mapping, load_kit_layout
 from dexdrummer.music.library import resolve_song
 from dexdrummer.music.score import Hit, Score
-from dexdrummer.planning.placeholder import placeholder_plan
+from dexdrummer.planning.hands import assign_hands, assign_one_hand
+from dexdrummer.planning.primitives import stick_plan
 from dexdrummer.planning.types import StickPlan
 
 log = logging.getLogger(__name__)
@@ -436,11 +437,19 @@ class SongTask(composer.Task):
         self._update_score_state(0.0)
 
     def _make_plan(self, physics) -> StickPlan:
-        d = physics.data
-        tip = d.site_xpos[self._tip_site].copy()
-        tail = d.site_xpos[self._tail_site].copy()
-        return placeholder_plan(self.score, self.layout, self.n_hands, self.n_steps + self.cfg.lookahead + 1,
-                                self.cfg.control_timestep, tip, tail)
+        """Hands for the hits, then stick tip and tail per control step (dexdrummer.planning)."""
+        points = {p: self.layout.pieces[p].strike_point for p in self.layout.piece_names}
+        tips = physics.data.site_xpos[self._tip_site].copy()
+        if self.n_hands == 2:
+            self.hands_of_hits = assign_hands(self.score, points, (tuple(tips[0]), tuple(tips[1])))
+        else:
+            self.hands_of_hits = assign_one_hand(self.score)
+        if self.hands_of_hits.n_dropped:
+            log.warning("%d hits no hand can play are left out of the plan: %s", self.hands_of_hits.n_dropped,
+                        self.hands_of_hits.dropped_by_piece)
+        bases = np.array([[0.0, (-1 if h == 0 else 1) * self.cfg.arm_spacing / 2] for h in range(self.n_hands)])
+        return stick_plan(self.score, self.hands_of_hits.hand_of_hit, points, tips, bases,
+                          self.n_steps + self.cfg.lookahead + 1, self.cfg.control_timestep)
 
     # Actions -------------------------------------------------------------------------------------
 

@@ -129,6 +129,17 @@ def assign_hands(score: Score, strike_points: Mapping[str, tuple[float, float, f
     return HandAssignment(hand_of_hit, dict(dropped), float(best_cost - DROP_COST * n_dropped))
 
 
+def assign_one_hand(score: Score, costs: HandCosts = HandCosts()) -> HandAssignment:
+    """Every hit to the one hand, dropping those sooner than ``min_interval_s`` after the last kept."""
+    hand_of_hit = np.full(len(score), -1, dtype=np.int64)
+    last = -np.inf
+    for i, t in enumerate(score.times):
+        if t - last >= costs.min_interval_s - 1e-9:
+            hand_of_hit[i], last = RIGHT, t
+    dropped = Counter(h.piece for i, h in enumerate(score) if hand_of_hit[i] < 0)
+    return HandAssignment(hand_of_hit, dict(dropped), 0.0)
+
+
 def _choices(k: int) -> list[tuple[int, ...]]:
     """Assignments of ``k`` simultaneous hits to RIGHT, LEFT or dropped (-1), no hand twice."""
     out = []

@@ -1,0 +1,87 @@
+"""Stick motion primitives: tip and tail positions per control step from the score.
+
+Each hand's tip moves between the strike points of its hits. Between two strokes
+the tip follows the straight line from one strike point to the next while its
+height above that line is a half sine, ``lift * sin(pi * phase)``, so the tip
+leaves and meets the surface with a sharp reversal; the lift grows with the
+time between the strokes (and with the velocity of the coming one). The tail
+follows a stick pointing away from the arm's base, pitched down by a natural
+angle that flattens a little at the top of a lift.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping
+
+import numpy as np
+
+from dexdrummer.envs.models.drumstick import BUTT_X, TIP_X
+from dexdrummer.kit import PIECES
+from dexdrummer.music.score import Score
+from dexdrummer.planning.types import StickPlan
+
+STICK_TIP_TO_TAIL = TIP_X - BUTT_X  # m, bead centre to butt
+
+
+@dataclass(frozen=True)
+class PrimitiveParams:
+    lift_per_s: float = 0.25
+    min_lift: float = 0.03
+    max_lift: float = 0.12
+    velocity_gain: float = 0.5
+    rest_lift: float = 0.10
+    pitch_deg: float = 25.0
+    pitch_lift_deg: float = 10.0
+
+
+def _lift(gap_s: float, velocity: int, p: PrimitiveParams) -> float:
+    lift = float(np.clip(p.lift_per_s * gap_s, p.min_lift, p.max_lift))
+    return lift * (1.0 + p.velocity_gain * (velocity / 127.0 - 0.5))
+
+
+def stick_plan(score: Score, hand_of_hit: np.ndarray, strike_points: Mapping[str, tuple],
+               start_tips: np.ndarray, bases_xy: np.ndarray, n_steps: int, dt: float,
+               params: PrimitiveParams = PrimitiveParams()) -> StickPlan:
+    """The ``StickPlan`` for ``n_steps`` control steps of ``dt`` seconds.
+
+    Args:
+        hand_of_hit: from ``assign_hands`` (-1: dropped, not planned).
+        start_tips: (n_hands, 3) where each tip is at time 0.
+        bases_xy: (n_hands, 2) each arm's base in the horizontal plane (the stick points away from it).
+    """
+    n_hands = len(start_tips)
+    t = np.arange(n_steps) * dt
+    tip = np.zeros((n_hands, n_steps, 3))
+    height = np.zeros((n_hands, n_steps))  # above the line between strike points, for the pitch
+    times, velocities = score.times, score.velocities
+    pieces = [PIECES[k] for k in score.piece_indices]
+    for h in range(n_hands):
+        mine = np.flatnonzero(hand_of_hit == h)
+        start = np.asarray(start_tips[h], dtype=np.float64)
+        if len(mine) == 0:
+            tip[h] = start
+            continue
+        pts = np.array([strike_points[pieces[i]] for i in mine], dtype=np.float64)
+        ht = times[mine]
+        # Waypoints: the start, every strike, then a rest above the last strike point.
+        wp_t = np.concatenate([[0.0], ht, [max(ht[-1] + 0.5, t[-1] + dt)]])
+        rest = pts[-1] + np.array([0.0, 0.0, params.rest_lift])
+        wp_p = np.vstack([start, pts, rest])
+        lifts = np.array([0.0] + [_lift(ht[k + 1] - ht[k], int(velocities[mine[k + 1]]), params)
+                                  for k in range(len(ht) - 1)] + [0.0])
+        k = np.clip(np.searchsorted(wp_t, t, side="right") - 1, 0, len(wp_t) - 2)
+        span = np.maximum(wp_t[k + 1] - wp_t[k], 1e-9)
+        phase = np.clip((t - wp_t[k]) / span, 0.0, 1.0)
+        tip[h] = wp_p[k] + phase[:, None] * (wp_p[k + 1] - wp_p[k])
+        bump = lifts[k] * np.sin(np.pi * phase)
+        tip[h, :, 2] += bump
+        height[h] = bump
+    # The tail: the stick points away from its arm's base, pitched down, flatter when lifted.
+    forward = tip[..., :2] - np.asarray(bases_xy, dtype=np.float64)[:, None, :]
+    forward /= np.maximum(np.linalg.norm(forward, axis=-1, keepdims=True), 1e-9)
+    rel = np.clip(height / max(params.max_lift, 1e-9), 0.0, 1.0)
+    pitch = np.radians(params.pitch_deg - params.pitch_lift_deg * rel)
+    direction = np.concatenate([np.cos(pitch)[..., None] * forward, -np.sin(pitch)[..., None]], axis=-1)
+    tail = tip - STICK_TIP_TO_TAIL * direction
+    return StickPlan(tip, tail, dt, np.asarray(hand_of_hit))

@@ -1,0 +1,54 @@
+"""Stick motion primitives: strikes at the strike points on time, lifts that grow with the gap."""
+
+import numpy as np
+import pytest
+
+from dexdrummer.kit import load_kit_layout
+from dexdrummer.music import Score, get_song
+from dexdrummer.planning.hands import assign_hands
+from dexdrummer.planning.primitives import STICK_TIP_TO_TAIL, PrimitiveParams, stick_plan
+
+LAYOUT = load_kit_layout("full")
+POINTS = {p: LAYOUT.pieces[p].strike_point for p in LAYOUT.piece_names}
+START = np.array([(0.57, -0.165, 0.735), (0.57, 0.165, 0.735)])
+BASES = np.array([(0.0, -0.22), (0.0, 0.22)])
+DT = 0.05
+
+
+def plan_for(score, n_steps=None):
+    a = assign_hands(score, POINTS, tuple(map(tuple, START)))
+    n_steps = n_steps or int(score.end_s / DT) + 10
+    return a, stick_plan(score, a.hand_of_hit, POINTS, START, BASES, n_steps, DT)
+
+
+def test_every_hit_lands_on_its_strike_point_at_its_time():
+    score = get_song("rock_hard").performance().quantise(DT)
+    a, plan = plan_for(score)
+    assert plan.tip.shape == plan.tail.shape == (2, plan.n_steps, 3)
+    for i, hit in enumerate(score):
+        k = int(round(hit.time_s / DT))
+        assert np.allclose(plan.tip[a.hand_of_hit[i], k], POINTS[hit.piece], atol=1e-9)
+
+
+def test_the_tip_stays_above_the_line_between_strikes_and_lifts_with_the_gap():
+    slow = Score.from_arrays([1.0, 2.0], ["snare", "snare"])
+    fast = Score.from_arrays([1.0, 1.2], ["snare", "snare"])
+    top = []
+    for score in (slow, fast):
+        a, plan = plan_for(score, 60)
+        h = a.hand_of_hit[0] if a.hand_of_hit[0] == a.hand_of_hit[1] else None
+        assert h is not None, "two slow strokes on one drum are one hand's"
+        between = plan.tip[h, int(1.0 / DT):int(score.times[1] / DT) + 1, 2]
+        assert np.all(between >= POINTS["snare"][2] - 1e-9)
+        top.append(between.max() - POINTS["snare"][2])
+    p = PrimitiveParams()
+    assert top[0] == pytest.approx(p.max_lift * (1 + p.velocity_gain * (100 / 127 - 0.5)), rel=1e-6)
+    assert top[1] < top[0]
+
+
+def test_the_tail_keeps_the_stick_length_and_a_natural_pitch():
+    _, plan = plan_for(get_song("jazz_hard").performance())
+    stick = plan.tip - plan.tail
+    assert np.allclose(np.linalg.norm(stick, axis=-1), STICK_TIP_TO_TAIL)
+    pitch = np.degrees(np.arcsin(-stick[..., 2] / STICK_TIP_TO_TAIL))
+    assert pitch.min() >= 15.0 - 1e-6 and pitch.max() <= 25.0 + 1e-6
