@@ -65,7 +65,7 @@ def stick_plan(score: Score, hand_of_hit: np.ndarray, strike_points: Mapping[str
         pts = np.array([strike_points[pieces[i]] for i in mine], dtype=np.float64)
         ht = times[mine]
         # Waypoints: the start, every strike, then a rest above the last strike point.
-        wp_t = np.concatenate([[0.0], ht, [max(ht[-1] + 0.5, t[-1] + dt)]])
+        wp_t = np.concatenate([[0.0], ht, [ht[-1] + 0.5]])  # then hold the rest
         rest = pts[-1] + np.array([0.0, 0.0, params.rest_lift])
         wp_p = np.vstack([start, pts, rest])
         lifts = np.array([0.0] + [_lift(ht[k + 1] - ht[k], int(velocities[mine[k + 1]]), params)
