@@ -42,6 +42,7 @@ class TaskConfig:
     pd_interpolate: bool = True
     physics_timestep: float = 0.001
     hit_window_s: float = 0.05
+    strike_press: float = 0.01  # the plan drives the bead this far below a surface at a strike
     debounce_s: float = 0.03
     grasp: str = "matched"
     grasp_mode: str = "reactive"  # or "fixed": finger targets frozen at the settled grasp

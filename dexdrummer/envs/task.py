@@ -438,7 +438,11 @@ class SongTask(composer.Task):
 
     def _make_plan(self, physics) -> StickPlan:
         """Hands for the hits, then stick tip and tail per control step (dexdrummer.planning)."""
-        points = {p: self.layout.pieces[p].strike_point for p in self.layout.piece_names}
+        # The tip site is the bead's centre: aim it one bead radius above the strike point, less the
+        # press-through that makes a stroke reverse on the head rather than above it.
+        aim = drumstick.BEAD_RADIUS - self.cfg.strike_press
+        points = {p: tuple(np.asarray(self.layout.pieces[p].strike_point) + aim * np.asarray(self.layout.pieces[p].normal))
+                  for p in self.layout.piece_names}
         tips = physics.data.site_xpos[self._tip_site].copy()
         if self.n_hands == 2:
             self.hands_of_hits = assign_hands(self.score, points, (tuple(tips[0]), tuple(tips[1])))

@@ -1,0 +1,50 @@
+"""The arm optimiser carries the stick along its plan, within the Panda's limits."""
+
+import numpy as np
+import pytest
+
+from dexdrummer.envs.models.drumstick import BUTT_X, TIP_X
+from dexdrummer.envs.models.panda import DQ_MAX, Q_MAX, Q_MIN
+from dexdrummer.envs.torchrl_env import load_task_config, make_env
+from dexdrummer.planning.arm import ArmCosts, PlannerError, plan_arm
+from dexdrummer.planning.kinematics import flange_pose_function
+
+
+def _pose(pos, mat):
+    T = np.eye(4)
+    T[:3, :3] = np.asarray(mat).reshape(3, 3)
+    T[:3, 3] = pos
+    return T
+
+
+@pytest.fixture(scope="module")
+def setup():
+    env = make_env(load_task_config(["task.segment_duration_s=2.0"], name="unimanual_exercise"), seed=0,
+                   transforms=False)
+    env.reset()
+    task, physics = env.task, env.physics
+    m, d = physics.model.ptr, physics.data.ptr
+    base = _pose(d.xpos[m.body("panda_right/link0").id], d.xmat[m.body("panda_right/link0").id])
+    flange = physics.bind(task.arms[0].flange).element_id
+    grasp = np.linalg.inv(_pose(d.site_xpos[flange], d.site_xmat[flange])) @ _pose(
+        d.xpos[task._stick_body[0]], d.xmat[task._stick_body[0]])
+    return task.plan, base, grasp, d.qpos[task._arm_joint_qadr[0]].copy()
+
+
+def test_the_plan_is_tracked_within_the_limits(setup):
+    plan, base, grasp, q0 = setup
+    Q = plan_arm(plan, 0, base, grasp, np.array([TIP_X, 0, 0]), np.array([BUTT_X, 0, 0]), q0)
+    fk = flange_pose_function(base)
+    tip = np.array([(np.asarray(fk(q)) @ grasp @ np.r_[TIP_X, 0, 0, 1])[:3] for q in Q])
+    err = np.linalg.norm(tip - plan.tip[0], axis=1)
+    assert err.mean() < 0.002 and err.max() < 0.01
+    assert np.all(Q >= Q_MIN - 1e-6) and np.all(Q <= Q_MAX + 1e-6)
+    assert np.all(np.abs(np.diff(Q, axis=0)) / plan.dt <= DQ_MAX + 1e-6)
+    assert np.allclose(Q[0], q0)
+
+
+def test_a_failed_solve_is_a_clear_error(setup):
+    plan, base, grasp, q0 = setup
+    with pytest.raises(PlannerError, match="optimiser failed"):
+        plan_arm(plan, 0, base, grasp, np.array([TIP_X, 0, 0]), np.array([BUTT_X, 0, 0]), q0,
+                 ArmCosts(max_iter=2))
