@@ -38,8 +38,9 @@ sysdeps:
 	  fi; \
 	fi
 
+# The main job on its defaults: an Easy song performed by the planner, written to runs/demo.
 demo: install
-	$(BIN)/dexdrummer songs
+	MUJOCO_GL=egl $(BIN)/dexdrummer play out=runs/demo
 
 test: install
 	MUJOCO_GL=egl $(BIN)/python -m pytest $(PYTEST_ARGS)

@@ -1,6 +1,6 @@
 # DexDrummer's root config. Every job composes it; override any key on the command line:
 #   dexdrummer env-info task=unimanual_exercise task.lookahead=10
-#   dexdrummer config task=bimanual_song song=funk_hard tempo_factor=2
+#   dexdrummer play song=funk_hard tempo_scale=2 video=false out=runs/funk
 defaults:
   - task: bimanual_song   # the stage: conf/task/{bimanual_song,unimanual_exercise,unimanual_two_drum}.yaml
   - reward: paper         # the reward terms: conf/reward/{paper,arm_driven}.yaml
@@ -8,10 +8,12 @@ defaults:
 
 # Shortcuts into the task: null keeps the task's own value.
 song: null             # a built-in name (`dexdrummer songs`) or a path to a MIDI file
-tempo_factor: null     # slow the song down this many times (the paper uses 3 for songs)
+tempo_scale: null      # slow the song down this many times (the paper uses 3 for songs)
+hands: null            # 1 or 2
 segment:
   start_s: null        # performance seconds, after the tempo factor
   duration_s: null
 mapping: null          # note mapping: default, two_drum, or a .yaml/.json file (see conf/mapping/)
+video: true            # `dexdrummer play` writes video.mp4
 seed: 0
 out: null              # run directory; null: runs/<job>/<timestamp>

@@ -201,6 +201,20 @@ def _cmd_grasp_check(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_play(args: argparse.Namespace) -> int:
+    from dexdrummer.config import compose
+    from dexdrummer.play import play
+
+    m = play(compose(args.overrides))
+    err = m["mean_abs_timing_error_s"]
+    print(f"{m['song']}: F1 {m['f1']:.3f} (precision {m['precision']:.3f}, recall {m['recall']:.3f}, "
+          f"{m['n_reference']} hits in the score, {m['n_played']} played"
+          + (f", timing {err * 1000:.0f} ms" if err is not None else "")
+          + f"), stick held {m['stick_hold_ratio']:.2f}, tip error {m['stick_tip_trajectory_error_m'] * 1000:.0f} mm"
+          f" -> {m['out']}")
+    return 0
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     from dexdrummer.benchmarks import run_benchmark
 
@@ -250,6 +264,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mapping", default=None)
 
     p = add("config", _cmd_config, "print the resolved hydra config for the given overrides")
+    p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
+
+    p = add("play", _cmd_play, "perform a song with the planner and score it (song=NAME_OR_PATH "
+                               "[tempo_scale=3] [hands=2] [video=true] [out=DIR] [task=...])")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
 
     p = add("env-info", _cmd_env_info, "observation and action dimensions of a task (task=NAME ...)")

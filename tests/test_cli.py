@@ -78,9 +78,9 @@ def test_music_commands_import_no_torch_or_mujoco(groove_files):
 
 
 def test_config_passes_hydra_overrides(capsys):
-    assert main(["config", "song=funk_hard", "tempo_factor=2"]) == 0
+    assert main(["config", "song=funk_hard", "tempo_scale=2"]) == 0
     out = capsys.readouterr().out
-    assert "song: funk_hard" in out and "tempo_factor: 2" in out
+    assert "song: funk_hard" in out and "tempo_scale: 2" in out
 
 
 def test_bench_music_json(capsys):

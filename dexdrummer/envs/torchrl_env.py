@@ -174,16 +174,21 @@ def make_parallel_env(cfg: Mapping[str, Any] | TaskConfig, num_workers: int, tra
 
 def load_task_config(overrides=(), name: str | None = None) -> TaskConfig:
     """The task config composed by hydra from ``conf/`` (``task=NAME`` and ``task.KEY=VALUE``)."""
-    from omegaconf import OmegaConf
-
     from dexdrummer.config import compose
 
     overrides = list(overrides)
     if name is not None:
         overrides = [f"task={name}"] + overrides
-    cfg = compose(overrides)
+    return task_config_from(compose(overrides))
+
+
+def task_config_from(cfg) -> TaskConfig:
+    """The task config of a composed root config, its shortcuts (``song=``, ``tempo_factor=``...) applied."""
+    from omegaconf import OmegaConf
+
     task = OmegaConf.to_container(cfg.task, resolve=True)
-    shortcuts = {"song": cfg.get("song"), "tempo_factor": cfg.get("tempo_factor"), "mapping": cfg.get("mapping"),
+    shortcuts = {"song": cfg.get("song"), "tempo_factor": cfg.get("tempo_scale"), "mapping": cfg.get("mapping"),
+                 "n_hands": cfg.get("hands"),
                  "segment_start_s": cfg.segment.get("start_s"), "segment_duration_s": cfg.segment.get("duration_s")}
     task.update({k: v for k, v in shortcuts.items() if v is not None})
     return TaskConfig.from_dict(task)

@@ -1,0 +1,152 @@
+"""``dexdrummer play``: a song performed by the planner alone, scored against the score.
+
+Plan (hands, stick primitives, the CasADi arm optimiser), perform open loop in the
+simulation with the hands holding their grasp, and write to a run directory:
+``metrics.json``, ``played.mid``, ``timeline.png``, ``video.mp4`` and the resolved
+``config.yaml``.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import time
+from pathlib import Path
+
+import numpy as np
+
+log = logging.getLogger(__name__)
+
+VIDEO_CAMERA = "front"
+VIDEO_SIZE = (360, 480)  # height, width
+SERVO_LEAD_S = 0.1  # the arm servos lag their targets like a first-order system with this constant
+
+
+def run_dir(out: str | None, job: str) -> Path:
+    path = Path(out) if out else Path("runs") / job / time.strftime("%Y%m%d-%H%M%S")
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def _pose(pos, mat) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3] = np.asarray(mat).reshape(3, 3)
+    T[:3, 3] = pos
+    return T
+
+
+def arm_plan_for(task, physics):
+    """The ``ArmPlan`` that carries each settled stick along the task's stick plan."""
+    from dexdrummer.envs.models.drumstick import BUTT_X, TIP_X
+    from dexdrummer.planning.arm import plan_arm
+    from dexdrummer.planning.types import ArmPlan
+
+    m, d = physics.model.ptr, physics.data.ptr
+    q = []
+    for h, arm in enumerate(task.arms):
+        base_id = physics.bind(arm.mjcf_model.find("body", "link0")).element_id
+        flange = physics.bind(arm.flange).element_id
+        grasp = np.linalg.inv(_pose(d.site_xpos[flange], d.site_xmat[flange])) @ _pose(
+            d.xpos[task._stick_body[h]], d.xmat[task._stick_body[h]])
+        q.append(plan_arm(task.plan, h, _pose(d.xpos[base_id], d.xmat[base_id]), grasp, np.array([TIP_X, 0, 0]),
+                          np.array([BUTT_X, 0, 0]), d.qpos[task._arm_joint_qadr[h]].copy()))
+    return ArmPlan(np.stack(q), task.plan.dt)
+
+
+def perform(env, arm_plan, video: bool = False, progress: bool = True) -> dict:
+    """Runs the arm plan open loop (with the servo lag fed forward); returns what it recorded."""
+    import torch
+    from tqdm import tqdm
+
+    task = env.base_env.task if hasattr(env, "base_env") else env.task
+    base = env.base_env if hasattr(env, "base_env") else env
+    commands = arm_plan.q + SERVO_LEAD_S * np.gradient(arm_plan.q, arm_plan.dt, axis=1)
+    hold = task.hold_action().reshape(task.n_hands, -1)
+    td = env.reset()
+    n = min(task.n_steps, arm_plan.q.shape[1])
+    tips, energy, held, frames = [], [], [], []
+    for k in tqdm(range(1, n), desc="playing", unit="step", disable=not progress, leave=False):
+        action = hold.copy()
+        action[:, :7] = task.normalise_arm(commands[:, k])
+        td["action"] = torch.as_tensor(action.reshape(-1), dtype=torch.float32)
+        td = env.step(td)["next"]
+        info = td["info"]
+        tips.append(np.linalg.norm(info["stick_tip_pos"].numpy() - info["stick_tip_ref"].numpy(), axis=-1))
+        energy.append(float(info["arm_qfrc"].norm() + info["arm_qvel"].norm()))
+        held.append(info["stick_grasped"].numpy().copy())
+        if video:
+            frames.append(base.physics.render(*VIDEO_SIZE, camera_id=VIDEO_CAMERA))
+        if td["done"].item():
+            break
+    return {"tip_error": np.array(tips), "energy": np.array(energy), "held": np.array(held), "frames": frames}
+
+
+def timeline_png(reference, played, match, path: Path, title: str) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from dexdrummer.kit import PIECES
+
+    fig, ax = plt.subplots(figsize=(11, 3.6))
+    rows = {p: i for i, p in enumerate(PIECES)}
+    matched_ref = {a for a, _ in match.matches}
+    matched_est = {b for _, b in match.matches}
+    for i, h in enumerate(reference):
+        ax.scatter(h.time_s, rows[h.piece], s=70, facecolors="none",
+                   edgecolors="tab:green" if i in matched_ref else "tab:red", linewidths=1.5)
+    for j, h in enumerate(played):
+        ax.scatter(h.time_s, rows[h.piece], s=18, color="tab:green" if j in matched_est else "tab:orange")
+    ax.set_yticks(range(len(PIECES)), PIECES)
+    ax.set_xlabel("time (s)")
+    ax.set_title(f"{title}: F1 {match.f1:.2f}  (rings: score, green matched, red missed; dots: played, "
+                 f"orange extra)", fontsize=9)
+    ax.grid(axis="x", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
+def play(cfg) -> dict:
+    """The whole job for a composed config; returns the metrics."""
+    from omegaconf import OmegaConf
+
+    from dexdrummer.envs.torchrl_env import make_env, task_config_from
+    from dexdrummer.music.metrics import match_hits
+    from dexdrummer.music.midi import save_midi
+
+    task_cfg = task_config_from(cfg)
+    out = run_dir(cfg.get("out"), "play")
+    (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
+    t0 = time.perf_counter()
+    env = make_env(task_cfg, seed=int(cfg.get("seed", 0)))
+    env.reset()
+    task = env.base_env.task
+    log.info("planning %s: %d hits over %.1f s, %d hands", task.score.name, len(task.score), task.episode_s,
+             task.n_hands)
+    arm_plan = arm_plan_for(task, env.base_env.physics)
+    plan_s = time.perf_counter() - t0
+    record = perform(env, arm_plan, video=bool(cfg.get("video", True)))
+    played = task.played_score()
+    match = match_hits(task.score, played, task.cfg.hit_window_s)
+    metrics = {
+        "song": task.score.name, "task": task_cfg.name, "n_hands": task.n_hands,
+        **match.to_dict(),
+        "stick_hold_ratio": float(record["held"].mean()) if len(record["held"]) else 0.0,
+        "stick_tip_trajectory_error_m": float(record["tip_error"].mean()) if len(record["tip_error"]) else 0.0,
+        "arm_energy": float(record["energy"].mean()) if len(record["energy"]) else 0.0,
+        "dropped_by_planner": task.hands_of_hits.dropped_by_piece, "plan_s": plan_s,
+        "wall_s": time.perf_counter() - t0,
+    }
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
+    save_midi(played, out / "played.mid")
+    timeline_png(task.score, played, match, out / "timeline.png", task.score.name)
+    if record["frames"]:
+        import imageio.v2 as imageio
+
+        imageio.mimwrite(out / "video.mp4", record["frames"], fps=int(round(1 / task_cfg.control_timestep)),
+                         macro_block_size=8)
+    metrics["out"] = str(out)
+    return metrics
