@@ -35,21 +35,28 @@ def _pose(pos, mat) -> np.ndarray:
     return T
 
 
+def arm_frames(task, physics, hand: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For one arm at the episode's start: its base pose, the stick's pose in its flange frame
+    (the settled grasp) and its joint angles."""
+    d = physics.data.ptr
+    arm = task.arms[hand]
+    base_id = physics.bind(arm.mjcf_model.find("body", "link0")).element_id
+    flange = physics.bind(arm.flange).element_id
+    stick = task._stick_body[hand]
+    grasp = np.linalg.inv(_pose(d.site_xpos[flange], d.site_xmat[flange])) @ _pose(d.xpos[stick], d.xmat[stick])
+    return _pose(d.xpos[base_id], d.xmat[base_id]), grasp, d.qpos[task._arm_joint_qadr[hand]].copy()
+
+
 def arm_plan_for(task, physics):
     """The ``ArmPlan`` that carries each settled stick along the task's stick plan."""
     from dexdrummer.envs.models.drumstick import BUTT_X, TIP_X
     from dexdrummer.planning.arm import plan_arm
     from dexdrummer.planning.types import ArmPlan
 
-    m, d = physics.model.ptr, physics.data.ptr
     q = []
-    for h, arm in enumerate(task.arms):
-        base_id = physics.bind(arm.mjcf_model.find("body", "link0")).element_id
-        flange = physics.bind(arm.flange).element_id
-        grasp = np.linalg.inv(_pose(d.site_xpos[flange], d.site_xmat[flange])) @ _pose(
-            d.xpos[task._stick_body[h]], d.xmat[task._stick_body[h]])
-        q.append(plan_arm(task.plan, h, _pose(d.xpos[base_id], d.xmat[base_id]), grasp, np.array([TIP_X, 0, 0]),
-                          np.array([BUTT_X, 0, 0]), d.qpos[task._arm_joint_qadr[h]].copy()))
+    for h in range(task.n_hands):
+        base, grasp, q0 = arm_frames(task, physics, h)
+        q.append(plan_arm(task.plan, h, base, grasp, np.array([TIP_X, 0, 0]), np.array([BUTT_X, 0, 0]), q0))
     return ArmPlan(np.stack(q), task.plan.dt)
 
 

@@ -8,13 +8,7 @@ from dexdrummer.envs.models.panda import DQ_MAX, Q_MAX, Q_MIN
 from dexdrummer.envs.torchrl_env import load_task_config, make_env
 from dexdrummer.planning.arm import ArmCosts, PlannerError, plan_arm
 from dexdrummer.planning.kinematics import flange_pose_function
-
-
-def _pose(pos, mat):
-    T = np.eye(4)
-    T[:3, :3] = np.asarray(mat).reshape(3, 3)
-    T[:3, 3] = pos
-    return T
+from dexdrummer.play import arm_frames
 
 
 @pytest.fixture(scope="module")
@@ -22,13 +16,8 @@ def setup():
     env = make_env(load_task_config(["task.segment_duration_s=2.0"], name="unimanual_exercise"), seed=0,
                    transforms=False)
     env.reset()
-    task, physics = env.task, env.physics
-    m, d = physics.model.ptr, physics.data.ptr
-    base = _pose(d.xpos[m.body("panda_right/link0").id], d.xmat[m.body("panda_right/link0").id])
-    flange = physics.bind(task.arms[0].flange).element_id
-    grasp = np.linalg.inv(_pose(d.site_xpos[flange], d.site_xmat[flange])) @ _pose(
-        d.xpos[task._stick_body[0]], d.xmat[task._stick_body[0]])
-    return task.plan, base, grasp, d.qpos[task._arm_joint_qadr[0]].copy()
+    base, grasp, q0 = arm_frames(env.task, env.physics, 0)
+    return env.task.plan, base, grasp, q0
 
 
 def test_the_plan_is_tracked_within_the_limits(setup):
