@@ -45,7 +45,7 @@ class DrumStage(composer.Arena):
             root.worldbody.add("geom", type="cylinder", size=(0.09, pedestal_height / 2),
                                pos=(0, y, pedestal_height / 2), rgba=(0.25, 0.25, 0.28, 1), **contact.VISUAL)
         target = (0.55, 0.0, 0.75)
-        for cam, eye in (("front", (2.1, 0.0, 1.55)), ("overhead", (0.5, 0.0, 2.9)),
+        for cam, eye in (("front", (1.9, 0.0, 2.0)), ("overhead", (0.5, 0.0, 2.9)),
                          ("side", (0.55, -2.0, 1.3)), ("behind", (-1.1, 0.35, 1.7))):
             up = (1.0, 0.0, 0.0) if cam == "overhead" else (0.0, 0.0, 1.0)
             root.worldbody.add("camera", name=cam, pos=eye, xyaxes=look_at(eye, target, up), fovy=50)
