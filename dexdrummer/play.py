@@ -125,11 +125,11 @@ def play(cfg) -> dict:
     from dexdrummer.music.midi import save_midi
 
     task_cfg = task_config_from(cfg)
+    t0 = time.perf_counter()
+    env = make_env(task_cfg, seed=int(cfg.get("seed", 0)))  # a bad song or config fails here, before any file
+    env.reset()
     out = run_dir(cfg.get("out"), "play")
     (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
-    t0 = time.perf_counter()
-    env = make_env(task_cfg, seed=int(cfg.get("seed", 0)))
-    env.reset()
     task = env.base_env.task
     log.info("planning %s: %d hits over %.1f s, %d hands", task.score.name, len(task.score), task.episode_s,
              task.n_hands)
