@@ -71,7 +71,7 @@ def perform(env, arm_plan, video: bool = False, progress: bool = True) -> dict:
     hold = task.hold_action().reshape(task.n_hands, -1)
     td = env.reset()
     n = min(task.n_steps, arm_plan.q.shape[1])
-    tips, energy, held, frames = [], [], [], []
+    tips, energy, held, frames, terms = [], [], [], [], {}
     for k in tqdm(range(1, n), desc="playing", unit="step", disable=not progress, leave=False):
         action = hold.copy()
         action[:, :7] = task.normalise_arm(commands[:, k])
@@ -81,11 +81,15 @@ def perform(env, arm_plan, video: bool = False, progress: bool = True) -> dict:
         tips.append(np.linalg.norm(info["stick_tip_pos"].numpy() - info["stick_tip_ref"].numpy(), axis=-1))
         energy.append(float(info["arm_qfrc"].norm() + info["arm_qvel"].norm()))
         held.append(info["stick_grasped"].numpy().copy())
+        if "reward_terms" in td.keys():
+            for name, value in td["reward_terms"].items():
+                terms[name] = terms.get(name, 0.0) + float(value)
         if video:
             frames.append(base.physics.render(*VIDEO_SIZE, camera_id=VIDEO_CAMERA))
         if td["done"].item():
             break
-    return {"tip_error": np.array(tips), "energy": np.array(energy), "held": np.array(held), "frames": frames}
+    return {"tip_error": np.array(tips), "energy": np.array(energy), "held": np.array(held), "frames": frames,
+            "reward_terms": terms}
 
 
 def timeline_png(reference, played, match, path: Path, title: str) -> Path:
@@ -126,7 +130,8 @@ def play(cfg) -> dict:
 
     task_cfg = task_config_from(cfg)
     t0 = time.perf_counter()
-    env = make_env(task_cfg, seed=int(cfg.get("seed", 0)))  # a bad song or config fails here, before any file
+    reward = OmegaConf.to_container(cfg.reward, resolve=True) if cfg.get("reward") is not None else None
+    env = make_env(task_cfg, seed=int(cfg.get("seed", 0)), reward=reward)  # a bad song or config fails here
     env.reset()
     out = run_dir(cfg.get("out"), "play")
     (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
@@ -144,6 +149,8 @@ def play(cfg) -> dict:
         "stick_hold_ratio": float(record["held"].mean()) if len(record["held"]) else 0.0,
         "stick_tip_trajectory_error_m": float(record["tip_error"].mean()) if len(record["tip_error"]) else 0.0,
         "arm_energy": float(record["energy"].mean()) if len(record["energy"]) else 0.0,
+        "n_matched": len(match.matches),
+        "reward_terms_sum": record["reward_terms"],  # each term, unweighted, summed over the performance
         "dropped_by_planner": task.hands_of_hits.dropped_by_piece, "plan_s": plan_s,
         "wall_s": time.perf_counter() - t0,
     }

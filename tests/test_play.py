@@ -25,6 +25,10 @@ def test_play_writes_metrics_midi_timeline_video_and_config(tmp_path, capsys):
         assert key in m
     assert m["n_reference"] == 4 and 0.0 <= m["f1"] <= 1.0 and m["stick_hold_ratio"] == 1.0
     assert m["arm_energy"] > 0 and m["stick_tip_trajectory_error_m"] < 0.05
+    # The reward terms were logged along the way: the drum-hit term counts the matched hits.
+    terms = m["reward_terms_sum"]
+    assert set(terms) == {"fingertip", "fulcrum", "arm_energy", "trajectory", "drum_hit"}
+    assert terms["drum_hit"] == m["n_matched"] and terms["arm_energy"] < 0 < terms["trajectory"]
     played = mido.MidiFile(out / "played.mid")
     n_on = sum(1 for msg in played if msg.type == "note_on" and msg.velocity > 0)
     assert n_on == m["n_played"]
