@@ -4,6 +4,7 @@
 defaults:
   - task: bimanual_song   # the stage: conf/task/{bimanual_song,unimanual_exercise,unimanual_two_drum}.yaml
   - reward: paper         # the reward terms: conf/reward/{paper,arm_driven}.yaml
+  - randomization: none   # domain randomisation: conf/randomization/{none,paper}.yaml
   - _self_
 
 # Shortcuts into the task: null keeps the task's own value.

@@ -33,3 +33,20 @@ class ObservationNoise(Transform):
 
     def _reset(self, td: TensorDictBase, td_reset: TensorDictBase) -> TensorDictBase:
         return self._call(td_reset)
+
+
+def apply_randomization(task_cfg, cfg):
+    """The task config with the physical variations of ``cfg`` (a ``conf/randomization`` mapping),
+    and the observation transforms to append to its env (none when disabled)."""
+    from dataclasses import replace
+
+    from dexdrummer.envs.config import VariationConfig
+
+    if not cfg or not cfg.get("enabled", False):
+        return task_cfg, []
+    variation = VariationConfig(stick_friction=float(cfg.get("stick_friction", 0.0)),
+                                gain_scale=float(cfg.get("gain_scale", 0.0)), per="env")
+    transforms = []
+    if float(cfg.get("observation_noise_std", 0.0)) > 0:
+        transforms.append(ObservationNoise(float(cfg["observation_noise_std"]), seed=cfg.get("seed")))
+    return replace(task_cfg, variation=variation), transforms

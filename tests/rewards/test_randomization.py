@@ -32,3 +32,18 @@ def test_friction_and_gains_drawn_once_per_env_and_kept():
     other.reset()
     m = other.base_env.physics.model
     assert float(m.geom_friction[other.base_env.task._stick_geom_ids[0], 0]) != draws[0][0]
+
+
+def test_randomization_config_switches_everything_on_and_off():
+    from omegaconf import OmegaConf
+
+    from dexdrummer.config import compose
+    from dexdrummer.rewards.randomization import apply_randomization
+
+    base = load_task_config(name="unimanual_exercise")
+    off_cfg, off_transforms = apply_randomization(base, OmegaConf.to_container(compose([]).randomization))
+    assert off_cfg == base and off_transforms == []
+    on_cfg, on_transforms = apply_randomization(
+        base, OmegaConf.to_container(compose(["randomization=paper"]).randomization))
+    assert (on_cfg.variation.stick_friction, on_cfg.variation.gain_scale, on_cfg.variation.per) == (0.2, 0.1, "env")
+    assert len(on_transforms) == 1 and on_transforms[0].std == 0.05
