@@ -283,7 +283,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true")
 
     p = add("bench", _cmd_bench, "run a stage's benchmark")
-    p.add_argument("stage", choices=["music", "env"])
+    p.add_argument("stage", choices=["music", "env", "planner"])
     p.add_argument("--json", action="store_true")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
     return parser

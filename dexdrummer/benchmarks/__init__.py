@@ -6,7 +6,8 @@ import importlib
 import json
 from typing import Sequence
 
-STAGES = {"music": "dexdrummer.benchmarks.music", "env": "dexdrummer.benchmarks.env"}
+STAGES = {"music": "dexdrummer.benchmarks.music", "env": "dexdrummer.benchmarks.env",
+          "planner": "dexdrummer.benchmarks.planner"}
 
 
 def run_benchmark(stage: str, json_output: bool = False, overrides: Sequence[str] = ()) -> int:

@@ -1,0 +1,51 @@
+"""How long planning takes, against the song's own duration.
+
+The limit is the song: a plan should take well under the time it takes to play
+(the goal is a tenth of it on one core). Each stage is timed on its own: hand
+assignment, stick primitives, and the arm optimiser (both arms).
+"""
+
+from __future__ import annotations
+
+import time
+
+SONGS = ("rock_easy", "rock_hard")
+
+
+def run(overrides: list[str]) -> dict:
+    import numpy as np
+    import torch
+
+    from dexdrummer.envs.torchrl_env import load_task_config, make_env
+    from dexdrummer.planning.hands import assign_hands
+    from dexdrummer.planning.primitives import stick_plan
+    from dexdrummer.play import arm_plan_for
+
+    torch.set_num_threads(1)
+    result = {}
+    for song in SONGS:
+        env = make_env(load_task_config([f"task.song={song}"], name="bimanual_song"), seed=0, transforms=False)
+        env.reset()
+        task, physics = env.task, env.physics
+        layout = task.layout
+        points = {p: layout.pieces[p].strike_point for p in layout.piece_names}
+        tips = physics.data.site_xpos[task._tip_site].copy()
+        t0 = time.perf_counter()
+        hands = assign_hands(task.score, points, (tuple(tips[0]), tuple(tips[1])))
+        t1 = time.perf_counter()
+        bases = np.array([[0.0, -task.cfg.arm_spacing / 2], [0.0, task.cfg.arm_spacing / 2]])
+        stick_plan(task.score, hands.hand_of_hit, points, tips, bases, task.plan.n_steps, task.cfg.control_timestep)
+        t2 = time.perf_counter()
+        arm_plan_for(task, physics)
+        t3 = time.perf_counter()
+        duration = task.episode_s
+        result[song] = {"plan_time_s": t3 - t0, "song_duration_s": duration, "fraction": (t3 - t0) / duration,
+                        "hands_s": t1 - t0, "primitives_s": t2 - t1, "optimiser_s": t3 - t2}
+    return result
+
+
+def describe(r: dict) -> str:
+    return "\n".join(f"{song}: planned in {x['plan_time_s']:.2f} s for {x['song_duration_s']:.1f} s of song = "
+                     f"{x['fraction']:.3f} of its duration (goal < 0.1): hands {x['hands_s'] * 1000:.0f} ms, "
+                     f"primitives {x['primitives_s'] * 1000:.0f} ms, optimiser {x['optimiser_s']:.2f} s"
+                     for song, x in r.items())
