@@ -19,7 +19,6 @@ log = logging.getLogger(__name__)
 
 VIDEO_CAMERA = "front"
 VIDEO_SIZE = (360, 480)  # height, width
-SERVO_LEAD_S = 0.1  # the arm servos lag their targets like a first-order system with this constant
 
 
 def run_dir(out: str | None, job: str) -> Path:
@@ -65,9 +64,11 @@ def perform(env, arm_plan, video: bool = False, progress: bool = True) -> dict:
     import torch
     from tqdm import tqdm
 
+    from dexdrummer.envs.scripted import SERVO_LAG_S  # the arm servos' first-order lag, fed forward
+
     task = env.base_env.task if hasattr(env, "base_env") else env.task
     base = env.base_env if hasattr(env, "base_env") else env
-    commands = arm_plan.q + SERVO_LEAD_S * np.gradient(arm_plan.q, arm_plan.dt, axis=1)
+    commands = arm_plan.q + SERVO_LAG_S * np.gradient(arm_plan.q, arm_plan.dt, axis=1)
     hold = task.hold_action().reshape(task.n_hands, -1)
     td = env.reset()
     n = min(task.n_steps, arm_plan.q.shape[1])
