@@ -85,7 +85,6 @@ class SettledGrasp:
     hand_targets: np.ndarray  # (n_hands, 20): the relocked servo targets (the fixed grasp)
     fulcrum_in_palm: np.ndarray  # (n_hands, 3): the reference for drift and "held"
     tip_in_palm: np.ndarray  # (n_hands, 3)
-    stick_pose_in_palm: np.ndarray  # (n_hands, 4, 4): the grasp's relative pose, for the planner
     settle_s: float
     settle_move_m: np.ndarray = field(default_factory=lambda: np.zeros(1))
 

@@ -43,11 +43,14 @@ class HitDetector:
         stick_geoms: per hand, the geom ids of its stick.
         stick_bodies: per hand, the stick's body id.
         surface_geoms: piece name to the geom id of its playing surface.
+        contact_sensors: ``sensordata`` addresses, one per stick, of contact sensors (``data="found"``)
+            between that stick and the whole kit, added in a block: reading them is far cheaper than
+            scanning the contact list at every physics step.
         debounce_s: how long a stick must have been off a surface for a new hit.
     """
 
-    def __init__(self, model, stick_geoms, stick_bodies, surface_geoms: dict[str, int],
-                 debounce_s: float = DEFAULT_DEBOUNCE_S, contact_sensors: np.ndarray | None = None):
+    def __init__(self, model, stick_geoms, stick_bodies, surface_geoms: dict[str, int], contact_sensors,
+                 debounce_s: float = DEFAULT_DEBOUNCE_S):
         self.debounce_s = debounce_s
         self.n_hands = len(stick_geoms)
         self._stick_of = np.full(model.ngeom, -1, dtype=np.int64)
@@ -56,14 +59,11 @@ class HitDetector:
         self._piece_of = np.full(model.ngeom, -1, dtype=np.int64)
         for piece, gid in surface_geoms.items():
             self._piece_of[gid] = PIECES.index(piece)
-        # Bit 1: a stick geom, bit 2: a playing surface. A stick-surface contact has both bits.
-        self._role = ((self._stick_of >= 0).astype(np.int8) | ((self._piece_of >= 0).astype(np.int8) << 1))
         self._stick_bodies = np.asarray(stick_bodies)
-        # Optional MuJoCo contact sensors (one per stick and surface, data="found"): reading them
-        # is far cheaper than scanning the contact list at every physics step.
-        self._sensors = None if contact_sensors is None else np.asarray(contact_sensors).reshape(-1)
-        if self._sensors is not None and np.all(np.diff(self._sensors) == 1):
-            self._sensors = slice(int(self._sensors[0]), int(self._sensors[-1]) + 1)  # a view, not a copy
+        adr = np.asarray(contact_sensors, dtype=np.int64).reshape(-1)
+        if len(adr) != self.n_hands or np.any(np.diff(adr) != 1):
+            raise ValueError("contact_sensors: one sensor per stick, at consecutive addresses")
+        self._sensors = slice(int(adr[0]), int(adr[-1]) + 1)  # a view into sensordata, not a copy
         self._vel = np.zeros(6)
         self.reset()
 
@@ -79,8 +79,8 @@ class HitDetector:
         return self._any_touching
 
     @property
-    def sensor_slice(self):
-        """Where the contact sensors sit in ``sensordata`` (None without sensors)."""
+    def sensor_slice(self) -> slice:
+        """Where the per-stick contact sensors sit in ``sensordata``."""
         return self._sensors
 
     def touching(self) -> np.ndarray:
@@ -90,17 +90,12 @@ class HitDetector:
     def update(self, model, data) -> list[DetectedHit]:
         """Call after every physics step; returns the hits that began in it."""
         # The common case, on the hot path at every physics step: no stick touches any surface.
-        if self._sensors is not None:
-            quiet = not data.sensordata[self._sensors].any()
-            geoms = None if quiet else data.contact.geom[:data.ncon]
-        else:
-            geoms = data.contact.geom[:data.ncon] if data.ncon else None
-            quiet = geoms is None or not np.any((self._role[geoms[:, 0]] | self._role[geoms[:, 1]]) == 3)
-        if quiet:
+        if not data.sensordata[self._sensors].any():
             if self._any_touching:
                 self._touching[:] = False
                 self._any_touching = False
             return []
+        geoms = data.contact.geom[:data.ncon]
         now = np.zeros_like(self._touching)
         new: list[DetectedHit] = []
         s1, s2 = self._stick_of[geoms[:, 0]], self._stick_of[geoms[:, 1]]

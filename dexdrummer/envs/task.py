@@ -96,12 +96,8 @@ class SongTask(composer.Task):
             self.sticks.append(stick)
             self._welds.append(weld)
         self._add_hand_cameras()
-        # One contact sensor per stick and playing surface, for cheap hit detection per physics step.
-        self._contact_sensors = [[self._arena.mjcf_model.sensor.add(
-            "contact", name=f"hit_{HAND_NAMES[h]}_{piece}", body1=self.sticks[h].body,
-            geom2=self.kit.surfaces[piece], data="found", num=1) for piece in self.layout.piece_names]
-            for h in range(self.n_hands)]
-        # One per stick against the whole kit: a single number to read at every physics step.
+        # One contact sensor per stick against the whole kit: hit detection reads a single number per
+        # stick at every physics step and scans the contact list only when one fires.
         self._any_hit_sensors = [self._arena.mjcf_model.sensor.add(
             "contact", name=f"hit_{HAND_NAMES[h]}_any", body1=self.sticks[h].body, subtree2=self._kit_frame,
             data="found", num=1) for h in range(self.n_hands)]
@@ -190,8 +186,6 @@ class SongTask(composer.Task):
         self._light_geom = {p: physics.bind(g).element_id for p, g in self.kit.lights.items()}
         self._stick_geom_ids = np.concatenate(self._stick_geoms)
         self._kit_geom_ids = np.array(list(self._surface_geom.values()))
-        sensor_adr = np.array([[m.sensor_adr[physics.bind(sen).element_id] for sen in row]
-                               for row in self._contact_sensors])
         grip_adr = np.array([[m.sensor_adr[physics.bind(sen).element_id] for sen in row]
                              for row in self._grip_sensors])
         # The sensors were added in a block: a slice gives a view, with no copy per physics step.
@@ -199,9 +193,8 @@ class SongTask(composer.Task):
         self._grip_slice = slice(int(grip_adr.min()), int(grip_adr.max()) + 1)
         self._grip_count = np.zeros(grip_adr.size)
         any_adr = [int(m.sensor_adr[physics.bind(sen).element_id]) for sen in self._any_hit_sensors]
-        self._any_hit_first, self._any_hit_last = any_adr[0], any_adr[-1]
-        self._hits = HitDetector(m.ptr, self._stick_geoms, self._stick_body, self._surface_geom, self.cfg.debounce_s,
-                                 contact_sensors=sensor_adr)
+        self._hits = HitDetector(m.ptr, self._stick_geoms, self._stick_body, self._surface_geom, any_adr,
+                                 self.cfg.debounce_s)
         self._nominal_friction = m.geom_friction[self._stick_geom_ids, 0].copy()
         self._bound = True
 
@@ -312,18 +305,11 @@ class SongTask(composer.Task):
         self._set_stick_kit_contact(physics, True)
         mujoco.mj_forward(m.ptr, d.ptr)
         rel = self._stick_in_palm(d)
-        poses = np.zeros((self.n_hands, 4, 4))
-        for h in range(self.n_hands):
-            P, R = d.xpos[self._palm_body[h]], d.xmat[self._palm_body[h]].reshape(3, 3)
-            Rs = d.xmat[self._stick_body[h]].reshape(3, 3)
-            poses[h, :3, :3] = R.T @ Rs
-            poses[h, :3, 3] = R.T @ (d.xpos[self._stick_body[h]] - P)
-            poses[h, 3, 3] = 1.0
         moved = np.linalg.norm(rel[:, :3] - np.array([s.fulcrum_in_palm for s in spec_of]), axis=1)
         settled = grasp_lib.SettledGrasp(
             qpos=d.qpos.copy(), qvel=np.zeros_like(d.qvel), ctrl=d.ctrl.copy(), act=d.act.copy(),
             hand_targets=targets, fulcrum_in_palm=rel[:, :3].copy(), tip_in_palm=self._tip_in_palm(d),
-            stick_pose_in_palm=poses, settle_s=float(spec.close_s + steps * dt), settle_move_m=moved)
+            settle_s=float(spec.close_s + steps * dt), settle_move_m=moved)
         log.info("grasp settled after %.2f s (stick moved %s mm while settling)", settled.settle_s,
                  np.round(moved * 1000, 1).tolist())
         # The grasp sites now mark where the settled stick's fulcrum and tip sit in each palm, so that
@@ -576,7 +562,8 @@ class SongTask(composer.Task):
         n_pd = self.cfg.n_substeps // pd
         hits = self._hits
         sensordata, grip, count = d.sensordata, self._grip_slice, self._grip_count
-        first, last = self._any_hit_first, self._any_hit_last
+        # The hit sensors' addresses, read as scalars below: cheaper than the detector's slice test.
+        first, last = hits.sensor_slice.start, hits.sensor_slice.stop - 1
         for k in range(1, n_pd + 1):
             frac = k / n_pd if self.cfg.pd_interpolate else 1.0
             d.ctrl[:] = self._cmd_prev + frac * (self._cmd_next - self._cmd_prev)

@@ -17,7 +17,7 @@ import numpy as np
 from dexdrummer.envs.models.panda import DQ_MAX, Q_MAX, Q_MIN
 from dexdrummer.errors import DexDrummerError
 from dexdrummer.planning.kinematics import flange_pose_sx
-from dexdrummer.planning.types import ArmPlan, StickPlan
+from dexdrummer.planning.types import StickPlan
 
 
 class PlannerError(DexDrummerError):
@@ -77,11 +77,3 @@ def plan_arm(plan: StickPlan, hand: int, base: np.ndarray, stick_in_flange: np.n
         status = opti.stats().get("return_status", "unknown")
         raise PlannerError(f"arm {hand}: the trajectory optimiser failed ({status})") from exc
     return np.asarray(sol.value(Q)).T.reshape(T, 7)
-
-
-def plan_arms(plan: StickPlan, bases, grasps, tips_local, tails_local, q_start, costs: ArmCosts = ArmCosts()
-              ) -> ArmPlan:
-    """One ``plan_arm`` per hand: the ``ArmPlan``."""
-    q = np.stack([plan_arm(plan, h, bases[h], grasps[h], tips_local[h], tails_local[h], q_start[h], costs)
-                  for h in range(plan.n_hands)])
-    return ArmPlan(q, plan.dt)

@@ -33,7 +33,7 @@ class Drumstick(composer.Entity):
         self._mjcf_root.compiler.angle = "radian"
         body = self._mjcf_root.worldbody.add("body", name="stick")
         com = 0.46 * LENGTH - FULCRUM_FROM_BUTT
-        i_transverse = MASS * LENGTH**2 / 12 + MASS * 0.0  # about the centre of mass
+        i_transverse = MASS * LENGTH**2 / 12  # a uniform rod about its centre of mass
         body.add("inertial", pos=(com, 0, 0), mass=MASS,
                  diaginertia=(MASS * RADIUS**2 / 2, i_transverse, i_transverse))
         grip = dict(contact.GRIP)
