@@ -3,6 +3,7 @@
 #   dexdrummer play song=funk_hard tempo_scale=2 video=false out=runs/funk
 defaults:
   - task: bimanual_song   # the stage: conf/task/{bimanual_song,unimanual_exercise,unimanual_two_drum}.yaml
+  - planner: default     # primitives and arm optimiser: conf/planner/default.yaml
   - reward: paper         # the reward terms: conf/reward/{paper,arm_driven}.yaml
   - randomization: none   # domain randomisation: conf/randomization/{none,paper}.yaml
   - _self_
@@ -16,5 +17,6 @@ segment:
   duration_s: null
 mapping: null          # note mapping: default, two_drum, or a .yaml/.json file (see conf/mapping/)
 video: true            # `dexdrummer play` writes video.mp4
+progress: true         # a progress bar while a job runs
 seed: 0
 out: null              # run directory; null: runs/<job>/<timestamp>

@@ -215,6 +215,30 @@ def _cmd_play(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_play_all(args: argparse.Namespace) -> int:
+    from dexdrummer.config import ConfigError
+    from dexdrummer.play_all import play_all
+
+    own, rest = {}, []
+    for o in args.overrides:
+        key, sep, value = o.partition("=")
+        if not sep:
+            raise ConfigError(f"expected KEY=VALUE, got {o!r}")
+        (own.__setitem__(key, value) if key in ("out", "songs", "workers", "video") else rest.append(o))
+    try:
+        workers = int(own.get("workers", 2))
+    except ValueError:
+        raise ConfigError(f"workers must be a whole number, got {own['workers']!r}") from None
+    out = own.get("out", "runs/play_all")
+    rows = play_all(out, own["songs"].split(",") if own.get("songs") else None, rest, workers,
+                    own.get("video", "false").lower() in ("1", "true", "yes"))
+    from dexdrummer.play_all import markdown_table
+
+    print(markdown_table(rows), end="")
+    print(f"-> {out}/table.md")
+    return 1 if any("error" in r for r in rows) else 0
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     from dexdrummer.benchmarks import run_benchmark
 
@@ -268,6 +292,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = add("play", _cmd_play, "perform a song with the planner and score it (song=NAME_OR_PATH "
                                "[tempo_scale=3] [hands=2] [video=true] [out=DIR] [task=...])")
+    p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
+
+    p = add("play-all", _cmd_play_all, "play every built-in song on its task and tabulate F1 and hold "
+                                       "([songs=a,b] [workers=2] [video=false] [out=DIR] [KEY=VALUE ...])")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
 
     p = add("env-info", _cmd_env_info, "observation and action dimensions of a task (task=NAME ...)")

@@ -46,17 +46,32 @@ def arm_frames(task, physics, hand: int) -> tuple[np.ndarray, np.ndarray, np.nda
     return _pose(d.xpos[base_id], d.xmat[base_id]), grasp, d.qpos[task._arm_joint_qadr[hand]].copy()
 
 
-def arm_plan_for(task, physics):
-    """The ``ArmPlan`` that carries each settled stick along the task's stick plan."""
+def arm_plan_for(task, physics, costs=None):
+    """The ``ArmPlan`` that carries each settled stick along the task's stick plan (``costs``: an
+    ``ArmCosts``, by default ``conf/planner``'s defaults)."""
     from dexdrummer.envs.models.drumstick import BUTT_X, TIP_X
-    from dexdrummer.planning.arm import plan_arm
+    from dexdrummer.planning.arm import ArmCosts, plan_arm
     from dexdrummer.planning.types import ArmPlan
+
+    costs = costs or ArmCosts()
 
     q = []
     for h in range(task.n_hands):
         base, grasp, q0 = arm_frames(task, physics, h)
-        q.append(plan_arm(task.plan, h, base, grasp, np.array([TIP_X, 0, 0]), np.array([BUTT_X, 0, 0]), q0))
+        q.append(plan_arm(task.plan, h, base, grasp, np.array([TIP_X, 0, 0]), np.array([BUTT_X, 0, 0]), q0,
+                          costs))
     return ArmPlan(np.stack(q), task.plan.dt)
+
+
+def servo_commands(q: np.ndarray, dt: float, lag_s: float | None = None) -> np.ndarray:
+    """Joint commands ``(..., T, 7)`` under which servos with a first-order lag follow ``q``:
+    ``u = q + lag * dq/dt``. The Panda's servos are overdamped (kv/kp = 0.1 s); without the lead
+    the arm tracks a rounded, smaller, later stroke. (A one-sided difference, which drives a
+    stroke's bottom sample through the head, hit harder but shook the stick in the hand.)"""
+    from dexdrummer.envs.scripted import SERVO_LAG_S
+
+    lag = SERVO_LAG_S if lag_s is None else lag_s
+    return q + lag * np.gradient(q, dt, axis=-2)
 
 
 def perform(env, arm_plan, video: bool = False, progress: bool = True) -> dict:
@@ -64,11 +79,9 @@ def perform(env, arm_plan, video: bool = False, progress: bool = True) -> dict:
     import torch
     from tqdm import tqdm
 
-    from dexdrummer.envs.scripted import SERVO_LAG_S  # the arm servos' first-order lag, fed forward
-
     task = env.base_env.task if hasattr(env, "base_env") else env.task
     base = env.base_env if hasattr(env, "base_env") else env
-    commands = arm_plan.q + SERVO_LAG_S * np.gradient(arm_plan.q, arm_plan.dt, axis=1)
+    commands = servo_commands(arm_plan.q, arm_plan.dt)
     hold = task.hold_action().reshape(task.n_hands, -1)
     td = env.reset()
     n = min(task.n_steps, arm_plan.q.shape[1])
@@ -121,6 +134,21 @@ def timeline_png(reference, played, match, path: Path, title: str) -> Path:
     return path
 
 
+def arm_costs(cfg):
+    """The arm optimiser's ``ArmCosts`` from a composed config's ``planner.arm``."""
+    from omegaconf import OmegaConf
+
+    from dexdrummer.config import ConfigError
+    from dexdrummer.planning.arm import ArmCosts
+
+    if cfg.get("planner") is None or cfg.planner.get("arm") is None:
+        return ArmCosts()
+    try:
+        return ArmCosts(**OmegaConf.to_container(cfg.planner.arm, resolve=True))
+    except TypeError as exc:
+        raise ConfigError(f"planner.arm: {exc}") from None
+
+
 def play(cfg) -> dict:
     """The whole job for a composed config; returns the metrics."""
     from omegaconf import OmegaConf
@@ -139,9 +167,9 @@ def play(cfg) -> dict:
     task = env.base_env.task
     log.info("planning %s: %d hits over %.1f s, %d hands", task.score.name, len(task.score), task.episode_s,
              task.n_hands)
-    arm_plan = arm_plan_for(task, env.base_env.physics)
+    arm_plan = arm_plan_for(task, env.base_env.physics, arm_costs(cfg))
     plan_s = time.perf_counter() - t0
-    record = perform(env, arm_plan, video=bool(cfg.get("video", True)))
+    record = perform(env, arm_plan, video=bool(cfg.get("video", True)), progress=bool(cfg.get("progress", True)))
     played = task.played_score()
     match = match_hits(task.score, played, task.cfg.hit_window_s)
     metrics = {

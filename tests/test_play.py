@@ -40,3 +40,36 @@ def test_play_with_an_unknown_song_is_one_line(tmp_path):
     assert proc.returncode == 2
     lines = [ln for ln in proc.stderr.strip().splitlines() if not ln.startswith("INFO")]
     assert len(lines) == 1 and "unknown song" in lines[0] and "Traceback" not in proc.stderr
+
+
+@pytest.mark.slow
+def test_play_all_tabulates_each_song_in_its_own_run_directory(tmp_path, capsys):
+    out = tmp_path / "all"
+    assert main(["play-all", "songs=exercise_60,ccdd", "workers=1", "segment.duration_s=2.0", f"out={out}"]) == 0
+    rows = json.loads((out / "table.json").read_text())
+    assert [r["song"] for r in rows] == ["exercise_60", "ccdd"]
+    assert [r["task"] for r in rows] == ["unimanual_exercise", "unimanual_two_drum"]
+    for r in rows:
+        assert (out / r["song"] / "metrics.json").is_file() and 0.0 <= r["f1"] <= 1.0
+    table = (out / "table.md").read_text()
+    assert table.count("\n") == 4 and "| exercise_60 | unimanual_exercise |" in table
+    assert "table.md" in capsys.readouterr().out
+
+
+def test_play_all_with_an_unknown_song_is_one_line_and_plays_nothing(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "dexdrummer.cli", "play-all", "songs=exercise_60,nope",
+                           f"out={tmp_path / 'all'}"], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and "unknown song 'nope'" in proc.stderr and "Traceback" not in proc.stderr
+    assert not (tmp_path / "all" / "exercise_60").exists()
+
+
+def test_the_planner_config_reaches_the_stick_plan():
+    from dexdrummer.config import ConfigError, compose
+    from dexdrummer.envs.torchrl_env import task_config_from
+    from dexdrummer.play import arm_costs
+
+    cfg = compose(["planner.primitives.max_lift=0.05", "planner.arm.posture=0.01"])
+    assert task_config_from(cfg).primitives.max_lift == 0.05
+    assert arm_costs(cfg).posture == 0.01
+    with pytest.raises(ConfigError):
+        compose(["planner.primitives.no_such_key=1"])

@@ -1,8 +1,19 @@
-# Stick motion primitives (dexdrummer/planning/primitives.py).
-lift_per_s: 0.25      # the stick rises this much (m) per second between two strokes of a hand ...
-min_lift: 0.03        # ... at least this much ...
-max_lift: 0.12        # ... and at most this much
-velocity_gain: 0.5    # louder strokes lift higher: lift * (1 + gain * (velocity / 127 - 0.5))
-rest_lift: 0.10       # where a hand with nothing to play waits, above its last strike point
-pitch_deg: 25.0       # the stick points down toward the kit by this much at a strike ...
-pitch_lift_deg: 10.0  # ... and flattens by up to this much at the top of a lift
+# The planner (dexdrummer/planning/): stick motion primitives and the CasADi arm optimiser.
+primitives:
+  lift_per_s: 0.25      # the stick rises this much (m) per second between two strokes of a hand ...
+  min_lift: 0.03        # ... at least this much ...
+  max_lift: 0.12        # ... and at most this much
+  velocity_gain: 0.5    # louder strokes lift higher: lift * (1 + gain * (velocity / 127 - 0.5))
+  rest_lift: 0.10       # where a hand with nothing to play waits, above its last strike point
+  pitch_deg: 25.0       # the stick points down toward the kit by this much at a strike ...
+  pitch_lift_deg: 10.0  # ... and flattens by up to this much at the top of a lift
+  clearance: 0.03       # a move between strikes keeps the tip this far above the surfaces it passes over ...
+  max_clearance_lift: 0.30  # ... lifting up to this much for it
+arm:
+  tracking: 100.0       # per m^2 of stick tip and tail error
+  velocity: 1.0e-3      # per (rad/s)^2
+  acceleration: 1.0e-6  # per (rad/s^2)^2
+  posture: 1.0e-3       # per rad^2 away from the starting posture (fixes the arm's redundancy and the
+                        # stick's free roll; much less left IPOPT ~500 iterations on an ill-posed problem)
+  velocity_margin: 0.9  # the fraction of the Panda's joint velocity limits a plan may use
+  max_iter: 1000

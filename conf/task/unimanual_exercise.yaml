@@ -16,7 +16,7 @@ pd_hz: 100                 # the joint PD's command rate: the 20 Hz command is i
 pd_interpolate: true
 physics_timestep: 0.001    # 1 ms: what the grasp needs (shared/reference/grasp_probe.md)
 hit_window_s: 0.05
-strike_press: 0.01         # the plan drives the stick bead this far below a surface at a strike
+strike_press: 0.03         # the plan drives the stick bead this far below a surface at a strike
 debounce_s: 0.03
 grasp: matched
 grasp_mode: reactive       # reactive: the policy drives the fingers; fixed: frozen at the grasp

@@ -16,15 +16,17 @@ def run(overrides: list[str]) -> dict:
     import numpy as np
     import torch
 
-    from dexdrummer.envs.torchrl_env import load_task_config, make_env
+    from dexdrummer.config import compose
+    from dexdrummer.envs.torchrl_env import make_env, task_config_from
     from dexdrummer.planning.hands import assign_hands
-    from dexdrummer.planning.primitives import stick_plan
-    from dexdrummer.play import arm_plan_for
+    from dexdrummer.planning.primitives import Surface, stick_plan
+    from dexdrummer.play import arm_costs, arm_plan_for
 
     torch.set_num_threads(1)
     result = {}
     for song in SONGS:
-        env = make_env(load_task_config([f"task.song={song}"], name="bimanual_song"), seed=0, transforms=False)
+        cfg = compose(["task=bimanual_song", f"song={song}", *overrides])
+        env = make_env(task_config_from(cfg), seed=0, transforms=False)
         env.reset()
         task, physics = env.task, env.physics
         layout = task.layout
@@ -34,9 +36,11 @@ def run(overrides: list[str]) -> dict:
         hands = assign_hands(task.score, points, (tuple(tips[0]), tuple(tips[1])))
         t1 = time.perf_counter()
         bases = np.array([[0.0, -task.cfg.arm_spacing / 2], [0.0, task.cfg.arm_spacing / 2]])
-        stick_plan(task.score, hands.hand_of_hit, points, tips, bases, task.plan.n_steps, task.cfg.control_timestep)
+        surfaces = [Surface(p.position, p.normal, p.radius) for p in layout.pieces.values()]
+        stick_plan(task.score, hands.hand_of_hit, points, tips, bases, task.plan.n_steps, task.cfg.control_timestep,
+                   task.cfg.primitives, surfaces)
         t2 = time.perf_counter()
-        arm_plan_for(task, physics)
+        arm_plan_for(task, physics, arm_costs(cfg))
         t3 = time.perf_counter()
         duration = task.episode_s
         result[song] = {"plan_time_s": t3 - t0, "song_duration_s": duration, "fraction": (t3 - t0) / duration,

@@ -6,6 +6,7 @@ from dataclasses import dataclass, field, fields
 from typing import Any, Mapping
 
 from dexdrummer.config import ConfigError
+from dexdrummer.planning.primitives import PrimitiveParams
 
 
 @dataclass(frozen=True)
@@ -34,7 +35,7 @@ class TaskConfig:
     segment_duration_s: float | None = None
     mapping: str = "default"
     flam_window_s: float = 0.03
-    lead_in_s: float = 0.5  # silence before the first beat, so the first hit can be reached
+    lead_in_s: float = 1.0  # silence before the first beat, so the first hit can be reached
     tail_s: float = 0.5  # time after the segment for the last strokes to land
     lookahead: int = 5
     control_timestep: float = 0.05
@@ -42,7 +43,7 @@ class TaskConfig:
     pd_interpolate: bool = True
     physics_timestep: float = 0.001
     hit_window_s: float = 0.05
-    strike_press: float = 0.01  # the plan drives the bead this far below a surface at a strike
+    strike_press: float = 0.03  # the plan drives the bead this far below a surface at a strike
     debounce_s: float = 0.03
     grasp: str = "matched"
     grasp_mode: str = "reactive"  # or "fixed": finger targets frozen at the settled grasp
@@ -52,6 +53,7 @@ class TaskConfig:
     pedestal_height: float = 0.6
     arm_spacing: float = 0.44
     variation: VariationConfig = field(default_factory=VariationConfig)
+    primitives: PrimitiveParams = field(default_factory=PrimitiveParams)  # conf/planner: primitives
 
     def __post_init__(self) -> None:
         problems = []
@@ -95,6 +97,11 @@ class TaskConfig:
                 data["variation"] = VariationConfig(**data["variation"])
             except TypeError as exc:
                 raise ConfigError(f"task.variation: {exc}") from None
+        if isinstance(data.get("primitives"), Mapping):
+            try:
+                data["primitives"] = PrimitiveParams(**data["primitives"])
+            except TypeError as exc:
+                raise ConfigError(f"planner.primitives: {exc}") from None
         try:
             return cls(**data)
         except TypeError as exc:

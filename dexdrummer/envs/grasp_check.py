@@ -44,7 +44,7 @@ class GraspReport:
 
 
 DEFAULT_LIFT = 0.06  # m above the strike point at the top of a stroke
-DEFAULT_PRESS = 0.01  # m below the surface at the bottom: the probe's sharp, shallow reversal
+DEFAULT_PRESS = 0.02  # m below the surface at the bottom: a sharp, shallow reversal (the probe used 1 cm on a sagging arm)
 
 
 def check_grasp(cfg: TaskConfig, duration_s: float = 20.0, rate_hz: float = 2.0, lift: float = DEFAULT_LIFT,

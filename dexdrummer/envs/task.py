@@ -29,7 +29,7 @@ from dexdrummer.kit import PIECE_INDEX, PIECES, get_mapping, load_kit_layout
 from dexdrummer.music.library import resolve_song
 from dexdrummer.music.score import Hit, Score
 from dexdrummer.planning.hands import assign_hands, assign_one_hand
-from dexdrummer.planning.primitives import stick_plan
+from dexdrummer.planning.primitives import Surface, stick_plan
 from dexdrummer.planning.types import StickPlan
 
 log = logging.getLogger(__name__)
@@ -438,8 +438,10 @@ class SongTask(composer.Task):
             log.warning("%d hits no hand can play are left out of the plan: %s", self.hands_of_hits.n_dropped,
                         self.hands_of_hits.dropped_by_piece)
         bases = np.array([[0.0, (-1 if h == 0 else 1) * self.cfg.arm_spacing / 2] for h in range(self.n_hands)])
+        surfaces = [Surface(p.position, p.normal, p.radius) for p in self.layout.pieces.values()]
         return stick_plan(self.score, self.hands_of_hits.hand_of_hit, points, tips, bases,
-                          self.n_steps + self.cfg.lookahead + 1, self.cfg.control_timestep)
+                          self.n_steps + self.cfg.lookahead + 1, self.cfg.control_timestep, self.cfg.primitives,
+                          surfaces=surfaces)
 
     # Actions -------------------------------------------------------------------------------------
 

@@ -191,4 +191,6 @@ def task_config_from(cfg) -> TaskConfig:
                  "n_hands": cfg.get("hands"),
                  "segment_start_s": cfg.segment.get("start_s"), "segment_duration_s": cfg.segment.get("duration_s")}
     task.update({k: v for k, v in shortcuts.items() if v is not None})
+    if cfg.get("planner") is not None:
+        task["primitives"] = OmegaConf.to_container(cfg.planner.primitives, resolve=True)
     return TaskConfig.from_dict(task)

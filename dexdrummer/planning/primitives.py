@@ -12,7 +12,7 @@ angle that flattens a little at the top of a lift.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Mapping
+from typing import Mapping, Sequence
 
 import numpy as np
 
@@ -33,6 +33,39 @@ class PrimitiveParams:
     rest_lift: float = 0.10
     pitch_deg: float = 25.0
     pitch_lift_deg: float = 10.0
+    clearance: float = 0.03
+    max_clearance_lift: float = 0.30
+
+
+@dataclass(frozen=True)
+class Surface:
+    """A playing surface the tip must pass over, not through: a disc."""
+
+    centre: tuple[float, float, float]
+    normal: tuple[float, float, float]
+    radius: float
+
+
+def clearance_lift(a: np.ndarray, b: np.ndarray, surfaces: Sequence[Surface], clearance: float,
+                   margin: float = 0.02, endpoint_zone: float = 0.05, samples: int = 64) -> float:
+    """The least lift of the half-sine bump from ``a`` to ``b`` that keeps the tip ``clearance``
+    above every surface it passes over (the rim plus ``margin``), away from the two strike points
+    themselves (within ``endpoint_zone`` of them the stroke lands, so it may be low)."""
+    phase = (np.arange(samples) + 0.5) / samples
+    line = a + phase[:, None] * (b - a)
+    bump = np.sin(np.pi * phase)
+    near = ((np.linalg.norm((line - a)[:, :2], axis=1) < endpoint_zone)
+            | (np.linalg.norm((line - b)[:, :2], axis=1) < endpoint_zone))
+    need = 0.0
+    for s in surfaces:
+        c, n = np.asarray(s.centre), np.asarray(s.normal)
+        rel = line - c
+        height = rel @ n
+        inside = np.linalg.norm(rel - height[:, None] * n, axis=1) < s.radius + margin
+        mask = inside & ~near & (height < clearance)
+        if mask.any():
+            need = max(need, float(np.max((clearance - height[mask]) / (bump[mask] * max(n[2], 1e-3)))))
+    return need
 
 
 def _lift(gap_s: float, velocity: int, p: PrimitiveParams) -> float:
@@ -42,13 +75,14 @@ def _lift(gap_s: float, velocity: int, p: PrimitiveParams) -> float:
 
 def stick_plan(score: Score, hand_of_hit: np.ndarray, strike_points: Mapping[str, tuple],
                start_tips: np.ndarray, bases_xy: np.ndarray, n_steps: int, dt: float,
-               params: PrimitiveParams = PrimitiveParams()) -> StickPlan:
+               params: PrimitiveParams = PrimitiveParams(), surfaces: Sequence[Surface] = ()) -> StickPlan:
     """The ``StickPlan`` for ``n_steps`` control steps of ``dt`` seconds.
 
     Args:
         hand_of_hit: from ``assign_hands`` (-1: dropped, not planned).
         start_tips: (n_hands, 3) where each tip is at time 0.
         bases_xy: (n_hands, 2) each arm's base in the horizontal plane (the stick points away from it).
+        surfaces: the kit's playing surfaces; a move between strikes lifts over those in its way.
     """
     n_hands = len(start_tips)
     t = np.arange(n_steps) * dt
@@ -68,8 +102,13 @@ def stick_plan(score: Score, hand_of_hit: np.ndarray, strike_points: Mapping[str
         wp_t = np.concatenate([[0.0], ht, [ht[-1] + 0.5]])  # then hold the rest
         rest = pts[-1] + np.array([0.0, 0.0, params.rest_lift])
         wp_p = np.vstack([start, pts, rest])
-        lifts = np.array([0.0] + [_lift(ht[k + 1] - ht[k], int(velocities[mine[k + 1]]), params)
-                                  for k in range(len(ht) - 1)] + [0.0])
+        # The approach from the start is a stroke too: a tip that glides into the first head
+        # presses on it and lands early.
+        gaps = np.diff(np.concatenate([[0.0], ht]))
+        lifts = np.array([_lift(gaps[k], int(velocities[mine[k]]), params) for k in range(len(ht))] + [0.0])
+        for k in range(len(ht)):
+            need = clearance_lift(wp_p[k], wp_p[k + 1], surfaces, params.clearance)
+            lifts[k] = max(lifts[k], min(need, params.max_clearance_lift))
         k = np.clip(np.searchsorted(wp_t, t, side="right") - 1, 0, len(wp_t) - 2)
         span = np.maximum(wp_t[k + 1] - wp_t[k], 1e-9)
         phase = np.clip((t - wp_t[k]) / span, 0.0, 1.0)

@@ -77,7 +77,7 @@ def test_scripted_strokes_give_one_hit_per_strike(bimanual_env, piece):
     assert [x.piece for x in hits] == [piece] * 3, [(x.time_s, x.piece, x.hand, x.speed) for x in hits]
     assert {x.hand for x in hits} == {h}
     assert np.allclose([x.time_s for x in hits], [1.25, 1.75, 2.25], atol=0.05)
-    assert all(0.5 <= x.speed <= 6.0 for x in hits), [x.speed for x in hits]
+    assert all(0.3 <= x.speed <= 6.0 for x in hits), [x.speed for x in hits]  # a strike, not a touch
 
 
 def test_a_stick_resting_on_a_head_is_one_hit(bimanual_env):

@@ -6,7 +6,7 @@ import pytest
 from dexdrummer.kit import load_kit_layout
 from dexdrummer.music import Score, get_song
 from dexdrummer.planning.hands import assign_hands
-from dexdrummer.planning.primitives import STICK_TIP_TO_TAIL, PrimitiveParams, stick_plan
+from dexdrummer.planning.primitives import STICK_TIP_TO_TAIL, PrimitiveParams, Surface, clearance_lift, stick_plan
 
 LAYOUT = load_kit_layout("full")
 POINTS = {p: LAYOUT.pieces[p].strike_point for p in LAYOUT.piece_names}
@@ -52,3 +52,33 @@ def test_the_tail_keeps_the_stick_length_and_a_natural_pitch():
     assert np.allclose(np.linalg.norm(stick, axis=-1), STICK_TIP_TO_TAIL)
     pitch = np.degrees(np.arcsin(-stick[..., 2] / STICK_TIP_TO_TAIL))
     assert pitch.min() >= 15.0 - 1e-6 and pitch.max() <= 25.0 + 1e-6
+
+
+def test_a_move_to_the_cymbal_lifts_over_its_rim_not_through_it():
+    layout = load_kit_layout("pad_cymbal")
+    points = {p: layout.pieces[p].strike_point for p in layout.piece_names}
+    surfaces = [Surface(p.position, p.normal, p.radius) for p in layout.pieces.values()]
+    score = Score.from_arrays([1.0, 1.6], ["snare", "hihat"])  # pad, then the cymbal
+    start = np.array([points["snare"]]) + [0.0, 0.0, 0.1]
+    args = (score, np.array([0, 0]), points, start, BASES[:1], 60, DT)
+    cymbal = layout.pieces["hihat"]
+    c, n = np.asarray(cymbal.position), np.asarray(cymbal.normal)
+
+    def lowest_over_cymbal(plan):
+        tip = plan.tip[0, int(1.0 / DT) + 1:int(1.6 / DT)]
+        rel = tip - c
+        height = rel @ n
+        over = np.linalg.norm(rel - height[:, None] * n, axis=1) < cymbal.radius
+        far = np.linalg.norm((tip - points["hihat"])[:, :2], axis=1) > 0.05  # short of the landing
+        return height[over & far].min()
+
+    params = PrimitiveParams(min_lift=0.01, lift_per_s=0.02)  # low strokes, as a fast passage has
+    assert lowest_over_cymbal(stick_plan(*args, params)) < 0.0  # blind: under the rim, into the cymbal
+    assert lowest_over_cymbal(stick_plan(*args, params, surfaces)) >= params.clearance - 2e-3
+
+
+def test_clearance_adds_nothing_where_no_surface_is_in_the_way():
+    snare = LAYOUT.pieces["snare"]
+    above = np.asarray(snare.strike_point) + [0.0, 0.0, 0.05]
+    surfaces = [Surface(p.position, p.normal, p.radius) for p in LAYOUT.pieces.values()]
+    assert clearance_lift(above, np.asarray(snare.strike_point), surfaces, 0.03) == 0.0

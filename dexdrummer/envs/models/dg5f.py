@@ -104,15 +104,17 @@ class DG5F(composer.Entity):
         root.default.joint.set_attributes(damping=0.05, armature=0.001)
         grey, dark = (0.55, 0.57, 0.6, 1), (0.18, 0.18, 0.2, 1)
 
-        mount = root.worldbody.add("body", name="mount")
+        # The wrist-side bodies are the end-effector load the Panda's controller compensates; the fingers
+        # carry their own weight, as the real hand's servos do.
+        mount = root.worldbody.add("body", name="mount", gravcomp=1)
         mount.add("inertial", pos=(0, 0, 0.006), mass=0.05, diaginertia=(2e-5, 2e-5, 3e-5))
         mount.add("geom", name="mount_geom", type="cylinder", size=(0.031, 0.006), pos=(0, 0, 0.006),
                   rgba=dark, **contact.VISUAL)
-        base = mount.add("body", name="base", pos=(0, 0, 0.004))
+        base = mount.add("body", name="base", pos=(0, 0, 0.004), gravcomp=1)
         base.add("inertial", pos=(0, 0, 0.035), mass=0.3529, diaginertia=(3e-4, 3e-4, 2e-4))
         base.add("geom", name="base_geom", type="cylinder", size=(0.035, 0.035), pos=(0, 0, 0.035),
                  rgba=dark, **contact.VISUAL)
-        palm = base.add("body", name="palm", pos=(0, 0, PALM_Z - 0.004))
+        palm = base.add("body", name="palm", pos=(0, 0, PALM_Z - 0.004), gravcomp=1)
         palm.add("inertial", pos=(-0.005, 0, 0.03), mass=0.5578, diaginertia=(8e-4, 6e-4, 5e-4))
         palm.add("geom", name="palm_geom", type="box", size=(0.032, 0.041, 0.038),
                  pos=(-0.0045, 0.00175 * m[1], 0.03), rgba=grey, **contact.HAND, **contact.GRIP)
