@@ -6,7 +6,9 @@ defaults:
   - planner: default     # primitives and arm optimiser: conf/planner/default.yaml
   - reward: paper         # the reward terms: conf/reward/{paper,arm_driven}.yaml
   - randomization: none   # domain randomisation: conf/randomization/{none,paper}.yaml
+  - agent: ppo            # training: conf/agent/ppo.yaml
   - _self_
+  - optional preset: null # a training scale: conf/preset/{smoke,cpu,paper}.yaml
 
 # Shortcuts into the task: null keeps the task's own value.
 song: null             # a built-in name (`dexdrummer songs`) or a path to a MIDI file
@@ -18,5 +20,12 @@ segment:
 mapping: null          # note mapping: default, two_drum, or a .yaml/.json file (see conf/mapping/)
 video: true            # `dexdrummer play` writes video.mp4
 progress: true         # a progress bar while a job runs
+grasp: null            # reactive (the policy drives the fingers) or fixed (the settled grasp held)
+control: null          # training: residual, scratch or planner_only (agent.control)
+drive: null            # training: finger or arm (agent.drive)
+logger: csv            # training: csv, wandb (offline unless WANDB_MODE says otherwise) or tensorboard
+experiment: null       # training: the wandb group; null: the task name
+resume: null           # training: a run directory (or checkpoint) to continue
+checkpoint: null       # `dexdrummer eval`: the checkpoint (or run directory) to evaluate
 seed: 0
 out: null              # run directory; null: runs/<job>/<timestamp>

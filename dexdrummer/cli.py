@@ -215,6 +215,43 @@ def _cmd_play(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_train(args: argparse.Namespace) -> int:
+    from dexdrummer.agents.ppo import train
+    from dexdrummer.config import compose
+    from dexdrummer.play import run_dir
+
+    cfg = compose(args.overrides)
+    out = run_dir(cfg.get("out"), "train")
+    m = train(cfg, out)
+    f1 = f"evaluation F1 {m['f1']:.3f} (planner only {m.get('planner_only_f1', float('nan')):.3f}), " if m else ""
+    print(f"trained: {f1}stick held {m.get('stick_hold_ratio', float('nan')):.2f} -> {out}")
+    return 0
+
+
+def _cmd_eval(args: argparse.Namespace) -> int:
+    from omegaconf import OmegaConf
+
+    from dexdrummer.agents.evaluate import run_eval
+    from dexdrummer.config import ConfigError
+
+    own, rest = {}, []
+    for o in args.overrides:
+        key, sep, value = o.partition("=")
+        if not sep:
+            raise ConfigError(f"expected KEY=VALUE, got {o!r}")
+        (own.__setitem__(key, value) if key in ("checkpoint", "out", "video") else rest.append(o))
+    cfg = OmegaConf.create({"checkpoint": own.get("checkpoint"), "out": own.get("out"),
+                            "video": own.get("video", "true").lower() in ("1", "true", "yes")})
+    try:
+        on_top = OmegaConf.from_dotlist(rest)
+    except Exception as exc:  # omegaconf's grammar errors
+        raise ConfigError(f"bad override: {str(exc).splitlines()[0]}") from None
+    m = run_eval(cfg, on_top)
+    print(f"{m['song']}: F1 {m['f1']:.3f} (precision {m['precision']:.3f}, recall {m['recall']:.3f}), stick held "
+          f"{m['stick_hold_ratio']:.2f}, tip error {m['stick_tip_trajectory_error_m'] * 1000:.0f} mm -> {m['out']}")
+    return 0
+
+
 def _cmd_play_all(args: argparse.Namespace) -> int:
     from dexdrummer.config import ConfigError
     from dexdrummer.play_all import play_all
@@ -292,6 +329,14 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = add("play", _cmd_play, "perform a song with the planner and score it (song=NAME_OR_PATH "
                                "[tempo_scale=3] [hands=2] [video=true] [out=DIR] [task=...])")
+    p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
+
+    p = add("train", _cmd_train, "train a policy with PPO ([preset=smoke|cpu|paper] [task=...] [song=...] "
+                                 "[control=residual|scratch] [grasp=reactive|fixed] [drive=finger|arm] "
+                                 "[logger=csv|wandb|tensorboard] [resume=DIR] [out=DIR])")
+    p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
+
+    p = add("eval", _cmd_eval, "evaluate a trained policy as `play` does (checkpoint=PATH [song=...] [out=DIR])")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
 
     p = add("play-all", _cmd_play_all, "play every built-in song on its task and tabulate F1 and hold "

@@ -74,23 +74,34 @@ def servo_commands(q: np.ndarray, dt: float, lag_s: float | None = None) -> np.n
     return q + lag * np.gradient(q, dt, axis=-2)
 
 
-def perform(env, arm_plan, video: bool = False, progress: bool = True) -> dict:
-    """Runs the arm plan open loop (with the servo lag fed forward); returns what it recorded."""
+def open_loop(task, arm_plan):
+    """The action function of the planner alone: the plan's arm commands, the grasp held."""
     import torch
-    from tqdm import tqdm
 
-    task = env.base_env.task if hasattr(env, "base_env") else env.task
-    base = env.base_env if hasattr(env, "base_env") else env
     commands = servo_commands(arm_plan.q, arm_plan.dt)
     hold = task.hold_action().reshape(task.n_hands, -1)
-    td = env.reset()
-    n = min(task.n_steps, arm_plan.q.shape[1])
-    tips, energy, held, frames, terms = [], [], [], [], {}
-    for k in tqdm(range(1, n), desc="playing", unit="step", disable=not progress, leave=False):
+    last = commands.shape[1] - 1
+
+    def act(td, k: int):
         action = hold.copy()
-        action[:, :7] = task.normalise_arm(commands[:, k])
+        action[:, :7] = task.normalise_arm(commands[:, min(k, last)])
         td["action"] = torch.as_tensor(action.reshape(-1), dtype=torch.float32)
-        td = env.step(td)["next"]
+        return td
+
+    return act
+
+
+def perform(env, act, video: bool = False, progress: bool = True) -> dict:
+    """One episode with ``act(td, k)`` setting the action of step ``k`` (from 1); returns what
+    was recorded: tip errors, arm energy, held flags, reward terms and (``video``) frames."""
+    from tqdm import tqdm
+
+    base = env.base_env if hasattr(env, "base_env") else env
+    task = base.task
+    td = env.reset()
+    tips, energy, held, frames, terms = [], [], [], [], {}
+    for k in tqdm(range(1, task.n_steps + 1), desc="playing", unit="step", disable=not progress, leave=False):
+        td = env.step(act(td, k))["next"]
         info = td["info"]
         tips.append(np.linalg.norm(info["stick_tip_pos"].numpy() - info["stick_tip_ref"].numpy(), axis=-1))
         energy.append(float(info["arm_qfrc"].norm() + info["arm_qvel"].norm()))
@@ -104,6 +115,35 @@ def perform(env, arm_plan, video: bool = False, progress: bool = True) -> dict:
             break
     return {"tip_error": np.array(tips), "energy": np.array(energy), "held": np.array(held), "frames": frames,
             "reward_terms": terms}
+
+
+def performance_metrics(task, record: dict) -> tuple[dict, object]:
+    """Scores a recorded performance against the task's score: the metrics and the match."""
+    from dexdrummer.music.metrics import match_hits
+
+    match = match_hits(task.score, task.played_score(), task.cfg.hit_window_s)
+    mean = lambda key: float(record[key].mean()) if len(record[key]) else 0.0  # noqa: E731
+    return {
+        "song": task.score.name, "task": task.cfg.name, "n_hands": task.n_hands, **match.to_dict(),
+        "stick_hold_ratio": mean("held"), "stick_tip_trajectory_error_m": mean("tip_error"),
+        "arm_energy": mean("energy"), "n_matched": len(match.matches),
+        "reward_terms_sum": record["reward_terms"],  # each term, unweighted, summed over the performance
+    }, match
+
+
+def write_performance(out: Path, task, record: dict, metrics: dict, match) -> None:
+    """``metrics.json``, ``played.mid``, ``timeline.png`` and (with frames) ``video.mp4`` in ``out``."""
+    from dexdrummer.music.midi import save_midi
+
+    played = task.played_score()
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
+    save_midi(played, out / "played.mid")
+    timeline_png(task.score, played, match, out / "timeline.png", task.score.name)
+    if record["frames"]:
+        import imageio.v2 as imageio
+
+        imageio.mimwrite(out / "video.mp4", record["frames"], fps=round(1 / task.cfg.control_timestep),
+                         macro_block_size=8)
 
 
 def timeline_png(reference, played, match, path: Path, title: str) -> Path:
@@ -154,8 +194,6 @@ def play(cfg) -> dict:
     from omegaconf import OmegaConf
 
     from dexdrummer.envs.torchrl_env import make_env, task_config_from
-    from dexdrummer.music.metrics import match_hits
-    from dexdrummer.music.midi import save_midi
 
     task_cfg = task_config_from(cfg)
     t0 = time.perf_counter()
@@ -169,27 +207,11 @@ def play(cfg) -> dict:
              task.n_hands)
     arm_plan = arm_plan_for(task, env.base_env.physics, arm_costs(cfg))
     plan_s = time.perf_counter() - t0
-    record = perform(env, arm_plan, video=bool(cfg.get("video", True)), progress=bool(cfg.get("progress", True)))
-    played = task.played_score()
-    match = match_hits(task.score, played, task.cfg.hit_window_s)
-    metrics = {
-        "song": task.score.name, "task": task_cfg.name, "n_hands": task.n_hands,
-        **match.to_dict(),
-        "stick_hold_ratio": float(record["held"].mean()) if len(record["held"]) else 0.0,
-        "stick_tip_trajectory_error_m": float(record["tip_error"].mean()) if len(record["tip_error"]) else 0.0,
-        "arm_energy": float(record["energy"].mean()) if len(record["energy"]) else 0.0,
-        "n_matched": len(match.matches),
-        "reward_terms_sum": record["reward_terms"],  # each term, unweighted, summed over the performance
-        "dropped_by_planner": task.hands_of_hits.dropped_by_piece, "plan_s": plan_s,
-        "wall_s": time.perf_counter() - t0,
-    }
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
-    save_midi(played, out / "played.mid")
-    timeline_png(task.score, played, match, out / "timeline.png", task.score.name)
-    if record["frames"]:
-        import imageio.v2 as imageio
-
-        imageio.mimwrite(out / "video.mp4", record["frames"], fps=int(round(1 / task_cfg.control_timestep)),
-                         macro_block_size=8)
+    record = perform(env, open_loop(task, arm_plan), video=bool(cfg.get("video", True)),
+                     progress=bool(cfg.get("progress", True)))
+    metrics, match = performance_metrics(task, record)
+    metrics.update({"dropped_by_planner": task.hands_of_hits.dropped_by_piece, "plan_s": plan_s,
+                    "wall_s": time.perf_counter() - t0})
+    write_performance(out, task, record, metrics, match)
     metrics["out"] = str(out)
     return metrics

@@ -9,6 +9,7 @@ primitives:
   pitch_lift_deg: 10.0  # ... and flattens by up to this much at the top of a lift
   clearance: 0.03       # a move between strikes keeps the tip this far above the surfaces it passes over ...
   max_clearance_lift: 0.30  # ... lifting up to this much for it
+  max_stroke_s: 0.5     # a stroke rises and falls within this; in longer gaps the stick waits at the top
 arm:
   tracking: 100.0       # per m^2 of stick tip and tail error
   velocity: 1.0e-3      # per (rad/s)^2

@@ -35,7 +35,7 @@ class TaskConfig:
     segment_duration_s: float | None = None
     mapping: str = "default"
     flam_window_s: float = 0.03
-    lead_in_s: float = 1.0  # silence before the first beat, so the first hit can be reached
+    lead_in_s: float = 0.5  # silence before the first beat, so the first hit can be reached
     tail_s: float = 0.5  # time after the segment for the last strokes to land
     lookahead: int = 5
     control_timestep: float = 0.05

@@ -123,15 +123,19 @@ class DrumEnv(EnvBase):
 
 
 def make_env(cfg: Mapping[str, Any] | TaskConfig, seed: int | None = None, transforms: bool = True,
-             reward: Mapping[str, Any] | None = None) -> EnvBase:
+             reward: Mapping[str, Any] | None = None, observation_transforms=()) -> EnvBase:
     """The whole environment of a task config: the stage with its observations concatenated
     into ``"observation"`` (in Table II's order; the named keys stay), and with ``reward`` (a
-    ``conf/reward`` mapping) its reward terms."""
+    ``conf/reward`` mapping) its reward terms. ``observation_transforms`` (e.g. observation
+    noise) act on the named observations before they are concatenated."""
     task_cfg = cfg if isinstance(cfg, TaskConfig) else TaskConfig.from_dict(cfg)
     env = DrumEnv(task_cfg, seed=seed)
     if not transforms:
         return env
-    env = TransformedEnv(env, CatTensors(list(OBSERVATION_KEYS), "observation", del_keys=False))
+    env = TransformedEnv(env)
+    for t in observation_transforms:
+        env.append_transform(t)
+    env.append_transform(CatTensors(list(OBSERVATION_KEYS), "observation", del_keys=False))
     if reward is not None:
         from dexdrummer.rewards import make_reward
 
@@ -188,7 +192,7 @@ def task_config_from(cfg) -> TaskConfig:
 
     task = OmegaConf.to_container(cfg.task, resolve=True)
     shortcuts = {"song": cfg.get("song"), "tempo_factor": cfg.get("tempo_scale"), "mapping": cfg.get("mapping"),
-                 "n_hands": cfg.get("hands"),
+                 "n_hands": cfg.get("hands"), "grasp_mode": cfg.get("grasp"),
                  "segment_start_s": cfg.segment.get("start_s"), "segment_duration_s": cfg.segment.get("duration_s")}
     task.update({k: v for k, v in shortcuts.items() if v is not None})
     if cfg.get("planner") is not None:

@@ -2,8 +2,9 @@
 
 Each hand's tip moves between the strike points of its hits. Between two strokes
 the tip follows the straight line from one strike point to the next while its
-height above that line is a half sine, ``lift * sin(pi * phase)``, so the tip
-leaves and meets the surface with a sharp reversal; the lift grows with the
+height above that line is a half sine, ``lift * sin(pi * phase)`` (held at the top
+through long gaps: ``stroke_shape``), so the tip leaves and meets the surface with a
+sharp reversal; the lift grows with the
 time between the strokes (and with the velocity of the coming one). The tail
 follows a stick pointing away from the arm's base, pitched down by a natural
 angle that flattens a little at the top of a lift.
@@ -35,6 +36,21 @@ class PrimitiveParams:
     pitch_lift_deg: float = 10.0
     clearance: float = 0.03
     max_clearance_lift: float = 0.30
+    max_stroke_s: float = 0.5
+
+
+def stroke_shape(t: np.ndarray, span: np.ndarray, max_stroke_s: float) -> np.ndarray:
+    """Height of a stroke (0 at the strikes, 1 at the top) ``t`` into a gap of ``span`` seconds.
+
+    A half sine over the gap, up to ``max_stroke_s``; in a longer gap the stick rises over the
+    first half stroke, waits at the top and comes down over the last half stroke, so it always
+    meets the head at a stroke's speed (a slow half sine over a long gap met it so slowly that a
+    few millimetres of height moved the hit by tens of milliseconds).
+    """
+    stroke = np.minimum(span, max_stroke_s)
+    rise = np.sin(np.pi * np.clip(t / stroke, 0.0, 0.5))
+    fall = np.sin(np.pi * np.clip((span - t) / stroke, 0.0, 0.5))
+    return np.minimum(rise, fall)
 
 
 @dataclass(frozen=True)
@@ -97,7 +113,12 @@ def stick_plan(score: Score, hand_of_hit: np.ndarray, strike_points: Mapping[str
             tip[h] = start
             continue
         pts = np.array([strike_points[pieces[i]] for i in mine], dtype=np.float64)
-        ht = times[mine]
+        # Strikes land on control steps: the arm's command is sampled every dt, so a bottom between
+        # two samples would be cut off (the tip then stops short of the head). Rounding costs at most
+        # dt/2 of timing; a hand never plays two hits within one step (hand assignment).
+        ht = np.round(times[mine] / dt) * dt
+        for i in range(1, len(ht)):
+            ht[i] = max(ht[i], ht[i - 1] + dt)
         # Waypoints: the start, every strike, then a rest above the last strike point.
         wp_t = np.concatenate([[0.0], ht, [ht[-1] + 0.5]])  # then hold the rest
         rest = pts[-1] + np.array([0.0, 0.0, params.rest_lift])
@@ -113,7 +134,7 @@ def stick_plan(score: Score, hand_of_hit: np.ndarray, strike_points: Mapping[str
         span = np.maximum(wp_t[k + 1] - wp_t[k], 1e-9)
         phase = np.clip((t - wp_t[k]) / span, 0.0, 1.0)
         tip[h] = wp_p[k] + phase[:, None] * (wp_p[k + 1] - wp_p[k])
-        bump = lifts[k] * np.sin(np.pi * phase)
+        bump = lifts[k] * stroke_shape(t - wp_t[k], span, params.max_stroke_s)
         tip[h, :, 2] += bump
         height[h] = bump
     # The tail: the stick points away from its arm's base, pitched down, flatter when lifted.

@@ -1,0 +1,1 @@
+"""The low level of the hierarchy: PPO on the stage, from TorchRL parts (``dexdrummer train``)."""

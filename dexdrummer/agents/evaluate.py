@@ -1,0 +1,93 @@
+"""Evaluation of a policy: one deterministic episode, scored as ``dexdrummer play`` scores one.
+
+``dexdrummer eval checkpoint=PATH [song=...]`` writes what ``play`` writes (``metrics.json``,
+``played.mid``, ``timeline.png``, ``video.mp4``, ``config.yaml``), so trained and planner-only
+performances compare file for file.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import torch
+
+
+def policy_actor(actor):
+    """``perform``'s action function for a policy (its mode: tanh of the Gaussian's mean)."""
+    from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+    def act(td, k: int):
+        with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+            return actor(td)
+
+    return act
+
+
+def zero_actor(action_dim: int):
+    """The zero action: with residual control, the planner alone with the grasp held."""
+
+    def act(td, k: int):
+        td["action"] = torch.zeros(action_dim)
+        return td
+
+    return act
+
+
+def episode(env, actor, video: bool = False):
+    """One deterministic episode of ``actor`` on ``env``: (metrics, record, match)."""
+    from dexdrummer.play import perform, performance_metrics
+
+    record = perform(env, policy_actor(actor), video=video, progress=False)
+    metrics, match = performance_metrics(env.base_env.task, record)
+    return metrics, record, match
+
+
+def evaluate(env, actor, baseline: bool = True) -> dict:
+    """Metrics of one deterministic episode of ``actor`` on ``env`` (``make_eval_env``); with
+    ``baseline`` also the zero-residual episode's F1 as ``planner_only_f1``."""
+    from dexdrummer.play import perform, performance_metrics
+
+    extra = {}
+    if baseline:
+        record = perform(env, zero_actor(env.action_spec.shape[-1]), progress=False)
+        extra["planner_only_f1"] = performance_metrics(env.base_env.task, record)[0]["f1"]
+    metrics, _, _ = episode(env, actor)
+    return {**metrics, **extra}
+
+
+def run_eval(cfg, overrides_cfg=None) -> dict:
+    """``dexdrummer eval``: the checkpoint's policy on its task (or the overridden song)."""
+    from omegaconf import OmegaConf
+
+    from dexdrummer.agents.checkpoint import load_checkpoint
+    from dexdrummer.agents.models import make_actor
+    from dexdrummer.agents.setup import agent_config, make_eval_env, reward_config, task_configs, vecnorm_of
+    from dexdrummer.config import ConfigError
+    from dexdrummer.play import arm_costs, run_dir, write_performance
+
+    if not cfg.get("checkpoint"):
+        raise ConfigError("eval needs checkpoint=PATH (a run directory or a .pt file)")
+    state = load_checkpoint(cfg.checkpoint)
+    t0 = time.perf_counter()
+    # The run's own config, with what this command line changes on top (song, segment, ...).
+    run_cfg = OmegaConf.merge(OmegaConf.create(state["config"]), overrides_cfg or {})
+    agent = agent_config(run_cfg)
+    _, eval_task, _ = task_configs(run_cfg)
+    env = make_eval_env(eval_task, reward_config(run_cfg, agent), agent, arm_costs(run_cfg), int(run_cfg.get("seed", 0)))
+    actor = make_actor(env.observation_spec["observation"].shape[-1], env.action_spec.shape[-1], agent.cells,
+                       agent.init_log_std)
+    try:
+        actor.load_state_dict(state["actor"])
+    except RuntimeError as exc:
+        raise ConfigError(f"the checkpoint's policy does not fit this task ({str(exc).splitlines()[0]})") from None
+    vecnorm_of(env).load_state_dict(state["vecnorm"])
+    out = run_dir(cfg.get("out"), "eval")
+    (out / "config.yaml").write_text(OmegaConf.to_yaml(run_cfg, resolve=True))
+    metrics, record, match = episode(env, actor, video=bool(cfg.get("video", True)))
+    metrics.update({"checkpoint": str(cfg.checkpoint), "frames": int(state["frames"]),
+                    "wall_s": time.perf_counter() - t0})
+    write_performance(Path(out), env.base_env.task, record, metrics, match)
+    env.close()
+    metrics["out"] = str(out)
+    return metrics

@@ -1,0 +1,238 @@
+"""PPO on the stage from TorchRL parts: ``Collector``, ``GAE``, ``ClipPPOLoss``, a replay buffer
+over each batch, TorchRL loggers.
+
+A run directory holds ``config.yaml``, ``logs/scalars/`` (TorchRL's CSV logger: one CSV per scalar,
+whatever other logger is chosen), ``checkpoints/`` (``step_N.pt`` and ``last.pt``: policy,
+value, optimiser, normaliser statistics, curriculum and frame count), ``eval/step_N.json``
+(deterministic evaluations) and ``learning_curve.png``.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import time
+from pathlib import Path
+
+import torch
+
+from dexdrummer.agents.checkpoint import load_checkpoint, save_checkpoint
+from dexdrummer.agents.evaluate import evaluate
+from dexdrummer.agents.models import make_actor, make_critic
+from dexdrummer.agents.setup import (agent_config, make_eval_env, make_training_env, reward_config, task_configs,
+                                     vecnorm_of)
+from dexdrummer.config import ConfigError
+
+log = logging.getLogger(__name__)
+
+
+def make_loggers(kind: str, out: Path, exp_name: str, group: str, config: dict):
+    """A CSV logger always, and the chosen one beside it (wandb offline by default)."""
+    from torchrl.record.loggers import CSVLogger
+
+    loggers = [CSVLogger(exp_name="logs", log_dir=str(out))]  # out/logs/scalars/<name>.csv
+    if kind == "csv":
+        return loggers
+    if kind == "wandb":
+        import os
+
+        from torchrl.record.loggers import WandbLogger
+
+        os.environ.setdefault("WANDB_MODE", "offline")  # no network unless the user asks for it
+        os.environ.setdefault("WANDB_SILENT", "true")
+        loggers.append(WandbLogger(exp_name=exp_name, save_dir=str(out), project="dexdrummer", group=group,
+                                   offline=os.environ["WANDB_MODE"] == "offline", config=config,
+                                   log_env_packages=False))
+        return loggers
+    if kind == "tensorboard":
+        try:
+            from torchrl.record.loggers import TensorboardLogger
+
+            loggers.append(TensorboardLogger(exp_name="tensorboard", log_dir=str(out)))
+        except ImportError:
+            raise ConfigError("logger=tensorboard needs the tensorboard package (pip install tensorboard)") from None
+        return loggers
+    raise ConfigError(f"unknown logger {kind!r} (loggers: csv, wandb, tensorboard)")
+
+
+def _log(loggers, scalars: dict, step: int) -> None:
+    for lg in loggers:
+        for name, value in scalars.items():
+            lg.log_scalar(name, float(value), step=step)
+
+
+def learning_curve_png(out: Path) -> Path | None:
+    """Evaluation F1 (and hold ratio) against frames, from ``eval/step_N.json``."""
+    evals = sorted(((int(p.stem.split("_")[1]), json.loads(p.read_text())) for p in (out / "eval").glob("step_*.json")))
+    if not evals:
+        return None
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    frames = [f for f, _ in evals]
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    ax.plot(frames, [m["f1"] for _, m in evals], "o-", label="hit F1")
+    ax.plot(frames, [m["stick_hold_ratio"] for _, m in evals], "s--", alpha=0.6, label="stick held")
+    planner = [m.get("planner_only_f1") for _, m in evals if m.get("planner_only_f1") is not None]
+    if planner:
+        ax.axhline(planner[0], color="grey", ls=":", label=f"planner only ({planner[0]:.2f})")
+    ax.set_xlabel("frames")
+    ax.set_ylim(-0.02, 1.02)
+    ax.legend(loc="lower right", fontsize=8)
+    ax.grid(alpha=0.3)
+    ax.set_title(evals[-1][1].get("song", ""), fontsize=9)
+    fig.tight_layout()
+    path = out / "learning_curve.png"
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
+def train(cfg, out: Path) -> dict:
+    """Trains a policy as ``cfg`` says, in ``out``; returns the last evaluation's metrics."""
+    from omegaconf import OmegaConf
+    from tensordict.nn import set_composite_lp_aggregate
+    from torchrl.collectors import Collector
+    from torchrl.data import LazyTensorStorage, ReplayBuffer
+    from torchrl.data.replay_buffers.samplers import SamplerWithoutReplacement
+    from torchrl.objectives import ClipPPOLoss
+    from torchrl.objectives.value import GAE
+    from tqdm import tqdm
+
+    from dexdrummer.play import arm_costs
+
+    set_composite_lp_aggregate(False).set()
+    agent = agent_config(cfg)
+    train_task, eval_task, noise_std = task_configs(cfg)
+    reward = reward_config(cfg, agent)
+    costs = arm_costs(cfg)
+    seed = int(cfg.get("seed", 0))
+    torch.manual_seed(seed)
+    resume = _resume_path(cfg.get("resume"))
+    state = load_checkpoint(resume) if resume else None
+
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
+    total = agent.frames_for(train_task.n_hands)
+    env = make_training_env(train_task, reward, agent, costs, noise_std, seed)
+    eval_env = make_eval_env(eval_task, reward, agent, costs, seed)
+    obs_dim = env.observation_spec["observation"].shape[-1]
+    act_dim = env.action_spec.shape[-1]
+    actor = make_actor(obs_dim, act_dim, agent.cells, agent.init_log_std)
+    critic = make_critic(obs_dim, agent.cells)
+    loss = ClipPPOLoss(actor, critic, clip_epsilon=agent.clip_epsilon, entropy_coeff=agent.entropy_coef,
+                       critic_coeff=agent.critic_coef, normalize_advantage=True)
+    advantage = GAE(gamma=agent.gamma, lmbda=agent.gae_lambda, value_network=critic, average_gae=False)
+    optim = torch.optim.Adam(loss.parameters(), lr=agent.lr)
+    frames = 0
+    if state is not None:
+        frames = _restore(state, actor, critic, optim, env)
+        log.info("resuming %s at %d frames", resume, frames)
+    if frames >= total:
+        raise ConfigError(f"{resume}: already trained for {frames} frames (total_frames {total})")
+    # Every environment's frames count: the collector's batch spans the workers.
+    collector = Collector(env, actor, frames_per_batch=agent.frames_per_batch, total_frames=total - frames,
+                          split_trajs=False, auto_register_policy_transforms=False)  # an MLP: no recurrent state
+    buffer = ReplayBuffer(storage=LazyTensorStorage(agent.frames_per_batch), sampler=SamplerWithoutReplacement(),
+                          batch_size=agent.minibatch_size)
+    group = cfg.get("experiment") or train_task.name
+    loggers = make_loggers(str(cfg.get("logger", "csv")), out, out.name, group,
+                           OmegaConf.to_container(cfg, resolve=True))
+    updates_per_epoch = max(agent.frames_per_batch // agent.minibatch_size, 1)
+    next_eval = (frames // agent.eval_every_frames + 1) * agent.eval_every_frames
+    next_ckpt = (frames // agent.checkpoint_every_frames + 1) * agent.checkpoint_every_frames
+    last_eval: dict = {}
+    episode_rewards: list[float] = []
+    bar = tqdm(total=total, initial=frames, unit="frame", desc="training", disable=not cfg.get("progress", True))
+    t_batch = time.perf_counter()
+    try:
+        for batch in collector:
+            collect_s = time.perf_counter() - t_batch
+            t_learn = time.perf_counter()
+            with torch.no_grad():
+                advantage(batch)
+            buffer.empty()
+            buffer.extend(batch.reshape(-1))
+            losses = []
+            for _ in range(agent.epochs):
+                for _ in range(updates_per_epoch):
+                    terms = loss(buffer.sample())
+                    total_loss = terms["loss_objective"] + terms["loss_critic"] + terms["loss_entropy"]
+                    optim.zero_grad()
+                    total_loss.backward()
+                    torch.nn.utils.clip_grad_norm_(loss.parameters(), agent.max_grad_norm)
+                    optim.step()
+                    losses.append([float(terms[k].detach()) for k in ("loss_objective", "loss_critic", "loss_entropy")])
+            collector.update_policy_weights_()
+            learn_s = time.perf_counter() - t_learn
+            n = batch.numel()
+            frames += n
+            done = batch["next", "done"].squeeze(-1)
+            if done.any():
+                episode_rewards = batch["next", "episode_reward"][done].reshape(-1).tolist()
+            mean = torch.tensor(losses).mean(0).tolist()
+            scalars = {"train/reward_per_step": batch["next", "reward"].mean(),
+                       "train/loss_objective": mean[0], "train/loss_critic": mean[1], "train/loss_entropy": mean[2],
+                       "train/frames_per_s": n / max(collect_s + learn_s, 1e-9),
+                       "train/collect_frames_per_s": n / max(collect_s, 1e-9),
+                       "train/learn_share": learn_s / max(collect_s + learn_s, 1e-9)}
+            if episode_rewards:
+                scalars["train/episode_reward"] = sum(episode_rewards) / len(episode_rewards)
+            _log(loggers, scalars, frames)
+            if frames >= next_eval or frames >= total:
+                last_eval = _evaluate(eval_env, env, actor, out, frames, loggers)
+                next_eval += agent.eval_every_frames
+            if frames >= next_ckpt or frames >= total:
+                save_checkpoint(out, frames, actor, critic, optim, env, cfg)
+                next_ckpt += agent.checkpoint_every_frames
+            bar.update(n)
+            bar.set_postfix(fps=f"{scalars['train/frames_per_s']:.0f}",
+                            ep_reward=f"{scalars.get('train/episode_reward', float('nan')):.1f}",
+                            eval_f1=f"{last_eval.get('f1', float('nan')):.2f}")
+            t_batch = time.perf_counter()
+    finally:
+        bar.close()
+        collector.shutdown()
+        if not eval_env.is_closed:
+            eval_env.close()
+    learning_curve_png(out)
+    return last_eval
+
+
+def _evaluate(eval_env, train_env, actor, out: Path, frames: int, loggers) -> dict:
+    vecnorm_of(eval_env).load_state_dict(vecnorm_of(train_env).state_dict())
+    metrics = evaluate(eval_env, actor)
+    (out / "eval").mkdir(exist_ok=True)
+    (out / "eval" / f"step_{frames}.json").write_text(json.dumps({"frames": frames, **metrics}, indent=2))
+    _log(loggers, {f"eval/{k}": metrics[k] for k in ("f1", "precision", "recall", "stick_hold_ratio",
+                                                    "stick_tip_trajectory_error_m", "arm_energy")}, frames)
+    return metrics
+
+
+def _resume_path(resume) -> Path | None:
+    if not resume:
+        return None
+    path = Path(resume)
+    if path.is_dir():
+        path = path / "checkpoints" / "last.pt"
+    if not path.is_file():
+        raise ConfigError(f"resume: no checkpoint at {path}")
+    return path
+
+
+def _restore(state: dict, actor, critic, optim, env) -> int:
+    from dexdrummer.rewards import ContactCurriculum
+
+    try:
+        actor.load_state_dict(state["actor"])
+        critic.load_state_dict(state["critic"])
+        optim.load_state_dict(state["optim"])
+    except (RuntimeError, ValueError) as exc:
+        raise ConfigError(f"the checkpoint does not fit this config ({str(exc).splitlines()[0]})") from None
+    vecnorm_of(env).load_state_dict(state["vecnorm"])
+    for t in env.transform:
+        if isinstance(t, ContactCurriculum) and "curriculum" in state:
+            t.load_state_dict(state["curriculum"])
+    return int(state["frames"])

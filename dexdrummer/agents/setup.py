@@ -1,0 +1,177 @@
+"""What a training run is made of, from the composed config: its agent settings and its envs.
+
+``AgentConfig`` is ``conf/agent/ppo.yaml`` checked (an impossible value is a ``ConfigError``
+before anything starts). ``make_agent_env`` builds one stage environment with the rewards,
+the residual action and (in training) the domain randomisation; ``make_training_env`` runs
+``num_envs`` of them in worker processes under the contact curriculum, the observation
+normaliser and an episode-reward counter.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass, fields
+from typing import Any
+
+from dexdrummer.config import ConfigError
+
+DRIVES = ("finger", "arm")
+
+
+@dataclass(frozen=True)
+class AgentConfig:
+    name: str = "ppo"
+    control: str = "residual"
+    drive: str = "finger"
+    arm_scale: float = 0.1
+    scratch_arm_scale: float = 1.0
+    hand_scale: float = 0.2
+    gamma: float = 0.8
+    gae_lambda: float = 0.9
+    cells: tuple[int, ...] = (512, 512, 512)
+    init_log_std: float = -1.0
+    lr: float = 3e-4
+    clip_epsilon: float = 0.2
+    entropy_coef: float = 1e-3
+    critic_coef: float = 0.5
+    epochs: int = 4
+    minibatch_size: int = 512
+    max_grad_norm: float = 1.0
+    num_envs: int = 2
+    frames_per_batch: int = 2048
+    total_frames: int | None = 200_000
+    curriculum_frames: int = 10_000
+    eval_every_frames: int = 20_000
+    checkpoint_every_frames: int = 20_000
+
+    def __post_init__(self) -> None:
+        from dexdrummer.agents.residual import CONTROLS
+
+        problems = []
+        if self.name != "ppo":
+            problems.append(f"unknown agent {self.name!r} (agents: ppo)")
+        if self.control not in CONTROLS:
+            problems.append(f"control must be one of {', '.join(CONTROLS)}, not {self.control!r}")
+        if self.drive not in DRIVES:
+            problems.append(f"drive must be finger or arm, not {self.drive!r}")
+        if self.num_envs < 1:
+            problems.append(f"num_envs must be >= 1, not {self.num_envs}")
+        elif self.frames_per_batch < self.num_envs or self.frames_per_batch % self.num_envs:
+            problems.append(f"frames_per_batch ({self.frames_per_batch}) must be a multiple of num_envs "
+                            f"({self.num_envs})")
+        if not 0 < self.minibatch_size <= self.frames_per_batch:
+            problems.append(f"minibatch_size must be in 1..frames_per_batch, not {self.minibatch_size}")
+        if self.total_frames is not None and self.total_frames < self.frames_per_batch:
+            problems.append(f"total_frames ({self.total_frames}) is less than one batch ({self.frames_per_batch})")
+        if not 0 < self.gamma <= 1 or not 0 <= self.gae_lambda <= 1:
+            problems.append("gamma must be in (0, 1] and gae_lambda in [0, 1]")
+        if self.epochs < 1 or self.lr <= 0 or not self.cells:
+            problems.append("epochs >= 1, lr > 0 and at least one hidden layer are needed")
+        if min(self.eval_every_frames, self.checkpoint_every_frames) < 1 or self.curriculum_frames < 0:
+            problems.append("eval_every_frames and checkpoint_every_frames must be >= 1, curriculum_frames >= 0")
+        if problems:
+            raise ConfigError("agent: " + "; ".join(problems))
+
+    def frames_for(self, n_hands: int) -> int:
+        """The run's length: ``total_frames``, or the paper's 60M bimanual / 40M unimanual."""
+        return self.total_frames if self.total_frames is not None else (60_000_000 if n_hands == 2 else 40_000_000)
+
+
+def agent_config(cfg) -> AgentConfig:
+    """The ``AgentConfig`` of a composed config, with the ``control=`` and ``drive=`` shortcuts."""
+    from omegaconf import OmegaConf
+
+    data = OmegaConf.to_container(cfg.agent, resolve=True)
+    for key in ("control", "drive"):
+        if cfg.get(key) is not None:
+            data[key] = cfg.get(key)
+    unknown = sorted(set(data) - {f.name for f in fields(AgentConfig)})
+    if unknown:
+        raise ConfigError(f"agent: unknown keys {unknown}")
+    if data.get("cells") is not None:
+        data["cells"] = tuple(int(c) for c in data["cells"])
+    try:
+        return AgentConfig(**data)
+    except TypeError as exc:
+        raise ConfigError(f"agent: {exc}") from None
+
+
+def reward_config(cfg, agent: AgentConfig) -> dict[str, Any]:
+    """The reward terms; the arm-driven baseline drops the arm-energy penalty (the paper's)."""
+    from omegaconf import OmegaConf
+
+    reward = OmegaConf.to_container(cfg.reward, resolve=True)
+    if agent.drive == "arm":
+        reward.setdefault("terms", {})["arm_energy"] = None
+    return reward
+
+
+def task_configs(cfg):
+    """(training, evaluation) task configs: training with the randomisation of ``conf/randomization``
+    switched on if it is not already, evaluation without it; and the training observation noise."""
+    from omegaconf import OmegaConf
+
+    from dexdrummer.envs.torchrl_env import task_config_from
+    from dexdrummer.rewards import apply_randomization
+
+    base = task_config_from(cfg)
+    randomization = OmegaConf.to_container(cfg.randomization, resolve=True)
+    train, noise = apply_randomization(base, randomization)
+    return train, base, (float(randomization.get("observation_noise_std", 0.0)) if randomization.get("enabled")
+                         else 0.0)
+
+
+def make_agent_env(task_cfg, reward: dict, agent: AgentConfig, arm_costs=None, noise_std: float = 0.0,
+                   seed: int = 0):
+    """One stage with its rewards and the residual action (the policy's action space)."""
+    from dexdrummer.agents.residual import residual_for
+    from dexdrummer.envs.torchrl_env import make_env
+    from dexdrummer.rewards import ObservationNoise
+
+    noise = [ObservationNoise(noise_std, seed=seed)] if noise_std > 0 else []
+    env = make_env(task_cfg, seed=seed, reward=reward, observation_transforms=noise)
+    env.reset()  # settles the grasp and plans the stick
+    env.append_transform(residual_for(env, agent.control, agent.arm_scale, agent.scratch_arm_scale,
+                                      agent.hand_scale, arm_costs))
+    return env
+
+
+def make_training_env(task_cfg, reward: dict, agent: AgentConfig, arm_costs=None, noise_std: float = 0.0,
+                      seed: int = 0):
+    """``agent.num_envs`` stages (worker processes when more than one) with the contact curriculum
+    (finger drive), the observation normaliser and the episode-reward counter."""
+    from torchrl.envs import RewardSum, TransformedEnv, VecNormV2
+
+    from dexdrummer.envs.torchrl_env import SleepyParallelEnv
+    from dexdrummer.rewards import ContactCurriculum
+
+    if agent.num_envs == 1:
+        env = make_agent_env(task_cfg, reward, agent, arm_costs, noise_std, seed)  # a TransformedEnv already
+    else:
+        factories = [functools.partial(make_agent_env, task_cfg, reward, agent, arm_costs, noise_std, seed + i)
+                     for i in range(agent.num_envs)]
+        env = TransformedEnv(SleepyParallelEnv(agent.num_envs, factories, mp_start_method="fork"))
+    if agent.drive == "finger" and agent.curriculum_frames > 0:
+        env.append_transform(ContactCurriculum(agent.curriculum_frames))
+    env.append_transform(VecNormV2(in_keys=["observation"], decay=0.9999, reduce_batch_dims=True))
+    env.append_transform(RewardSum())
+    return env
+
+
+def make_eval_env(task_cfg, reward: dict, agent: AgentConfig, arm_costs=None, seed: int = 0):
+    """One stage as evaluation wants it: no randomisation, contact on, a normaliser to be loaded
+    with (and frozen at) the training statistics."""
+    from torchrl.envs import VecNormV2
+
+    env = make_agent_env(task_cfg, reward, agent, arm_costs, 0.0, seed)
+    env.append_transform(VecNormV2(in_keys=["observation"], decay=0.9999, reduce_batch_dims=True))
+    return env
+
+
+def vecnorm_of(env):
+    from torchrl.envs import VecNormV2
+
+    for t in env.transform:
+        if isinstance(t, VecNormV2):
+            return t
+    raise RuntimeError("no observation normaliser in this env")
