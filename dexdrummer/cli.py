@@ -220,7 +220,9 @@ def _cmd_train(args: argparse.Namespace) -> int:
     from dexdrummer.config import compose
     from dexdrummer.play import run_dir
 
-    cfg = compose(args.overrides)
+    # Training randomises the stage as the paper does unless told otherwise; evaluation never does.
+    chosen = any(o.split("=", 1)[0].lstrip("+~") == "randomization" for o in args.overrides)
+    cfg = compose(args.overrides if chosen else ["randomization=paper", *args.overrides])
     out = run_dir(cfg.get("out"), "train")
     m = train(cfg, out)
     f1 = f"evaluation F1 {m['f1']:.3f} (planner only {m.get('planner_only_f1', float('nan')):.3f}), " if m else ""
@@ -356,7 +358,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true")
 
     p = add("bench", _cmd_bench, "run a stage's benchmark")
-    p.add_argument("stage", choices=["music", "env", "planner"])
+    p.add_argument("stage", choices=["music", "env", "planner", "train", "tracker"])
     p.add_argument("--json", action="store_true")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
     return parser

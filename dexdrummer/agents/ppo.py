@@ -24,6 +24,7 @@ from dexdrummer.agents.setup import (agent_config, make_eval_env, make_training_
 from dexdrummer.config import ConfigError
 
 log = logging.getLogger(__name__)
+LOGGERS = ("csv", "wandb", "tensorboard")
 
 
 def make_loggers(kind: str, out: Path, exp_name: str, group: str, config: dict):
@@ -90,21 +91,56 @@ def learning_curve_png(out: Path) -> Path | None:
     return path
 
 
+class PPOLearner:
+    """The update: GAE over the batch, then epochs of clipped-PPO minibatch steps on it."""
+
+    def __init__(self, actor, critic, agent):
+        from torchrl.data import LazyTensorStorage, ReplayBuffer
+        from torchrl.data.replay_buffers.samplers import SamplerWithoutReplacement
+        from torchrl.objectives import ClipPPOLoss
+        from torchrl.objectives.value import GAE
+
+        self.agent = agent
+        self.loss = ClipPPOLoss(actor, critic, clip_epsilon=agent.clip_epsilon, entropy_coeff=agent.entropy_coef,
+                                critic_coeff=agent.critic_coef, normalize_advantage=True)
+        self.advantage = GAE(gamma=agent.gamma, lmbda=agent.gae_lambda, value_network=critic, average_gae=False)
+        self.optim = torch.optim.Adam(self.loss.parameters(), lr=agent.lr)
+        self.buffer = ReplayBuffer(storage=LazyTensorStorage(agent.frames_per_batch),
+                                   sampler=SamplerWithoutReplacement(), batch_size=agent.minibatch_size)
+        self.updates_per_epoch = max(agent.frames_per_batch // agent.minibatch_size, 1)
+
+    def learn(self, batch) -> list[float]:
+        """Updates on one collected batch; returns the mean objective, critic and entropy losses."""
+        with torch.no_grad():
+            self.advantage(batch)
+        self.buffer.empty()
+        self.buffer.extend(batch.reshape(-1))
+        losses = []
+        for _ in range(self.agent.epochs):
+            for _ in range(self.updates_per_epoch):
+                terms = self.loss(self.buffer.sample())
+                total = terms["loss_objective"] + terms["loss_critic"] + terms["loss_entropy"]
+                self.optim.zero_grad()
+                total.backward()
+                torch.nn.utils.clip_grad_norm_(self.loss.parameters(), self.agent.max_grad_norm)
+                self.optim.step()
+                losses.append([float(terms[k].detach()) for k in ("loss_objective", "loss_critic", "loss_entropy")])
+        return torch.tensor(losses).mean(0).tolist()
+
+
 def train(cfg, out: Path) -> dict:
     """Trains a policy as ``cfg`` says, in ``out``; returns the last evaluation's metrics."""
     from omegaconf import OmegaConf
     from tensordict.nn import set_composite_lp_aggregate
     from torchrl.collectors import Collector
-    from torchrl.data import LazyTensorStorage, ReplayBuffer
-    from torchrl.data.replay_buffers.samplers import SamplerWithoutReplacement
-    from torchrl.objectives import ClipPPOLoss
-    from torchrl.objectives.value import GAE
     from tqdm import tqdm
 
     from dexdrummer.play import arm_costs
 
     set_composite_lp_aggregate(False).set()
     agent = agent_config(cfg)
+    if str(cfg.get("logger", "csv")) not in LOGGERS:
+        raise ConfigError(f"unknown logger {cfg.get('logger')!r} (loggers: {', '.join(LOGGERS)})")
     train_task, eval_task, noise_std = task_configs(cfg)
     reward = reward_config(cfg, agent)
     costs = arm_costs(cfg)
@@ -122,10 +158,8 @@ def train(cfg, out: Path) -> dict:
     act_dim = env.action_spec.shape[-1]
     actor = make_actor(obs_dim, act_dim, agent.cells, agent.init_log_std)
     critic = make_critic(obs_dim, agent.cells)
-    loss = ClipPPOLoss(actor, critic, clip_epsilon=agent.clip_epsilon, entropy_coeff=agent.entropy_coef,
-                       critic_coeff=agent.critic_coef, normalize_advantage=True)
-    advantage = GAE(gamma=agent.gamma, lmbda=agent.gae_lambda, value_network=critic, average_gae=False)
-    optim = torch.optim.Adam(loss.parameters(), lr=agent.lr)
+    learner = PPOLearner(actor, critic, agent)
+    optim = learner.optim
     frames = 0
     if state is not None:
         frames = _restore(state, actor, critic, optim, env)
@@ -135,12 +169,9 @@ def train(cfg, out: Path) -> dict:
     # Every environment's frames count: the collector's batch spans the workers.
     collector = Collector(env, actor, frames_per_batch=agent.frames_per_batch, total_frames=total - frames,
                           split_trajs=False, auto_register_policy_transforms=False)  # an MLP: no recurrent state
-    buffer = ReplayBuffer(storage=LazyTensorStorage(agent.frames_per_batch), sampler=SamplerWithoutReplacement(),
-                          batch_size=agent.minibatch_size)
     group = cfg.get("experiment") or train_task.name
     loggers = make_loggers(str(cfg.get("logger", "csv")), out, out.name, group,
                            OmegaConf.to_container(cfg, resolve=True))
-    updates_per_epoch = max(agent.frames_per_batch // agent.minibatch_size, 1)
     next_eval = (frames // agent.eval_every_frames + 1) * agent.eval_every_frames
     next_ckpt = (frames // agent.checkpoint_every_frames + 1) * agent.checkpoint_every_frames
     last_eval: dict = {}
@@ -151,20 +182,7 @@ def train(cfg, out: Path) -> dict:
         for batch in collector:
             collect_s = time.perf_counter() - t_batch
             t_learn = time.perf_counter()
-            with torch.no_grad():
-                advantage(batch)
-            buffer.empty()
-            buffer.extend(batch.reshape(-1))
-            losses = []
-            for _ in range(agent.epochs):
-                for _ in range(updates_per_epoch):
-                    terms = loss(buffer.sample())
-                    total_loss = terms["loss_objective"] + terms["loss_critic"] + terms["loss_entropy"]
-                    optim.zero_grad()
-                    total_loss.backward()
-                    torch.nn.utils.clip_grad_norm_(loss.parameters(), agent.max_grad_norm)
-                    optim.step()
-                    losses.append([float(terms[k].detach()) for k in ("loss_objective", "loss_critic", "loss_entropy")])
+            mean = learner.learn(batch)
             collector.update_policy_weights_()
             learn_s = time.perf_counter() - t_learn
             n = batch.numel()
@@ -172,7 +190,6 @@ def train(cfg, out: Path) -> dict:
             done = batch["next", "done"].squeeze(-1)
             if done.any():
                 episode_rewards = batch["next", "episode_reward"][done].reshape(-1).tolist()
-            mean = torch.tensor(losses).mean(0).tolist()
             scalars = {"train/reward_per_step": batch["next", "reward"].mean(),
                        "train/loss_objective": mean[0], "train/loss_critic": mean[1], "train/loss_entropy": mean[2],
                        "train/frames_per_s": n / max(collect_s + learn_s, 1e-9),

@@ -148,9 +148,11 @@ def make_training_env(task_cfg, reward: dict, agent: AgentConfig, arm_costs=None
     if agent.num_envs == 1:
         env = make_agent_env(task_cfg, reward, agent, arm_costs, noise_std, seed)  # a TransformedEnv already
     else:
-        factories = [functools.partial(make_agent_env, task_cfg, reward, agent, arm_costs, noise_std, seed + i)
-                     for i in range(agent.num_envs)]
-        env = TransformedEnv(SleepyParallelEnv(agent.num_envs, factories, mp_start_method="fork"))
+        # One factory for all workers, seeds as its keyword arguments: TorchRL then reads the specs
+        # from a single instance (a list of distinct factories made it build every one in this process).
+        factory = functools.partial(make_agent_env, task_cfg, reward, agent, arm_costs, noise_std)
+        env = TransformedEnv(SleepyParallelEnv(agent.num_envs, factory, mp_start_method="fork",
+                                               create_env_kwargs=[{"seed": seed + i} for i in range(agent.num_envs)]))
     if agent.drive == "finger" and agent.curriculum_frames > 0:
         env.append_transform(ContactCurriculum(agent.curriculum_frames))
     env.append_transform(VecNormV2(in_keys=["observation"], decay=0.9999, reduce_batch_dims=True))

@@ -7,7 +7,8 @@ import json
 from typing import Sequence
 
 STAGES = {"music": "dexdrummer.benchmarks.music", "env": "dexdrummer.benchmarks.env",
-          "planner": "dexdrummer.benchmarks.planner"}
+          "planner": "dexdrummer.benchmarks.planner", "train": "dexdrummer.benchmarks.train",
+          "tracker": "dexdrummer.benchmarks.tracker"}
 
 
 def run_benchmark(stage: str, json_output: bool = False, overrides: Sequence[str] = ()) -> int:

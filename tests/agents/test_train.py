@@ -1,0 +1,126 @@
+"""Training: the run directory, checkpoints that reproduce the policy, resume, evaluation, presets."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+import torch
+
+from dexdrummer.cli import main
+
+TINY = ["preset=smoke", "agent.frames_per_batch=64", "agent.minibatch_size=32", "agent.total_frames=128",
+        "agent.eval_every_frames=128", "agent.checkpoint_every_frames=64", "segment.duration_s=1.0", "progress=false"]
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory):
+    out = tmp_path_factory.mktemp("train") / "run"
+    assert main(["train", *TINY, f"out={out}"]) == 0
+    return out
+
+
+@pytest.mark.slow
+def test_training_leaves_config_scalars_checkpoints_and_evaluations(trained):
+    assert (trained / "config.yaml").is_file()
+    scalars = trained / "logs" / "scalars"
+    for name in ("train/reward_per_step", "train/loss_objective", "train/frames_per_s", "eval/f1"):
+        rows = (scalars / f"{name}.csv").read_text().strip().splitlines()
+        assert rows and all(len(r.split(",")) == 2 for r in rows), name
+    assert {p.name for p in (trained / "checkpoints").iterdir()} >= {"step_64.pt", "step_128.pt", "last.pt"}
+    evaluation = json.loads((trained / "eval" / "step_128.json").read_text())
+    assert evaluation["frames"] == 128 and 0.0 <= evaluation["f1"] <= 1.0
+    assert 0.0 <= evaluation["planner_only_f1"] <= 1.0 and "stick_hold_ratio" in evaluation
+    assert (trained / "learning_curve.png").stat().st_size > 0
+
+
+@pytest.mark.slow
+def test_a_checkpoint_reloads_into_the_same_policy(trained):
+    from tensordict import TensorDict
+    from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+    from dexdrummer.agents.checkpoint import load_checkpoint
+    from dexdrummer.agents.models import make_actor
+
+    state = load_checkpoint(trained)
+    assert state["frames"] == 128
+    weights = [v for k, v in state["actor"].items() if k.endswith("weight")]
+    obs_dim, act_dim = weights[0].shape[1], weights[-1].shape[0] // 2  # the last layer gives loc and scale
+    assert act_dim == 27  # one hand: 7 arm residuals and 20 finger targets (the reactive grasp)
+    torch.manual_seed(1)
+    obs = TensorDict({"observation": torch.randn(5, obs_dim)}, batch_size=[5])
+    actions = []
+    for _ in range(2):
+        actor = make_actor(obs_dim, act_dim, (64, 64))
+        actor.load_state_dict(state["actor"])
+        with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+            actions.append(actor(obs.clone())["action"])
+    assert torch.equal(actions[0], actions[1]) and actions[0].abs().max() <= 1.0
+    fresh = make_actor(obs_dim, act_dim, (64, 64))
+    with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+        assert not torch.equal(fresh(obs.clone())["action"], actions[0])  # the weights did travel
+
+
+@pytest.mark.slow
+def test_eval_writes_what_play_writes(trained, tmp_path):
+    out = tmp_path / "eval"
+    assert main(["eval", f"checkpoint={trained}", f"out={out}"]) == 0
+    for name in ("metrics.json", "played.mid", "timeline.png", "video.mp4", "config.yaml"):
+        assert (out / name).is_file() and (out / name).stat().st_size > 0, name
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["frames"] == 128 and m["song"] == "exercise_120" and 0.0 <= m["f1"] <= 1.0
+
+
+@pytest.mark.slow
+def test_resume_continues_from_the_last_checkpoint(trained, tmp_path):
+    out = tmp_path / "resumed"
+    assert main(["train", *TINY, "agent.total_frames=192", f"resume={trained}", f"out={out}"]) == 0
+    assert (out / "checkpoints" / "step_192.pt").is_file()
+    assert not (out / "checkpoints" / "step_64.pt").exists()  # the first 128 frames were not trained again
+
+
+def test_the_paper_preset_is_the_papers_scale():
+    from dexdrummer.agents.setup import agent_config
+    from dexdrummer.config import compose
+
+    cfg = compose(["preset=paper"])
+    agent = agent_config(cfg)
+    assert agent.num_envs == 1024 and agent.frames_per_batch % agent.num_envs == 0
+    assert agent.frames_for(2) == 60_000_000 and agent.frames_for(1) == 40_000_000
+    assert (agent.gamma, agent.gae_lambda, agent.cells) == (0.8, 0.9, (512, 512, 512))
+
+
+def test_the_paper_preset_builds_1024_environments_without_starting_them():
+    from dexdrummer.agents.setup import agent_config, make_training_env, reward_config, task_configs
+    from dexdrummer.config import compose
+
+    cfg = compose(["preset=paper", "task=unimanual_exercise", "song=exercise_60"])
+    agent = agent_config(cfg)
+    train_task, _, noise = task_configs(cfg)
+    env = make_training_env(train_task, reward_config(cfg, agent), agent, None, noise, 0)
+    try:
+        assert env.base_env.num_workers == 1024 and env.base_env.is_closed  # no worker process started
+    finally:
+        env.close(raise_if_closed=False)
+
+
+@pytest.mark.parametrize("args, message", [
+    (["eval", "checkpoint=/no/such/run"], "no checkpoint at /no/such/run"),
+    (["train", "agent.num_envs=3", "agent.frames_per_batch=100"], "must be a multiple of num_envs"),
+    (["train", "control=wild"], "control must be one of"),
+    (["train", "logger=nope", "preset=smoke"], "unknown logger"),
+])
+def test_bad_training_input_is_one_line(args, message, tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "dexdrummer.cli", *args, f"out={tmp_path / 'run'}"],
+                          capture_output=True, text=True, timeout=300)
+    lines = [ln for ln in proc.stderr.strip().splitlines() if ln.startswith("dexdrummer")]
+    assert proc.returncode == 2 and len(lines) == 1 and message in lines[0], proc.stderr[-2000:]
+    assert "Traceback" not in proc.stderr
+
+
+def test_a_corrupt_checkpoint_is_one_line(tmp_path):
+    bad = tmp_path / "bad.pt"
+    bad.write_bytes(b"not a checkpoint")
+    proc = subprocess.run([sys.executable, "-m", "dexdrummer.cli", "eval", f"checkpoint={bad}"],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and "not a readable checkpoint" in proc.stderr and "Traceback" not in proc.stderr
