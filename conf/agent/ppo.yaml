@@ -23,3 +23,4 @@ total_frames: 200000      # null: the paper's 60M (bimanual) / 40M (unimanual)
 curriculum_frames: 10000  # stick-kit contact off for this many frames first (drive=finger)
 eval_every_frames: 20000  # a deterministic evaluation episode, written to eval/step_N.json
 checkpoint_every_frames: 20000
+time_limit_min: null      # stop (evaluate, checkpoint) after the batch that passes this many minutes

@@ -177,7 +177,7 @@ def train(cfg, out: Path) -> dict:
     last_eval: dict = {}
     episode_rewards: list[float] = []
     bar = tqdm(total=total, initial=frames, unit="frame", desc="training", disable=not cfg.get("progress", True))
-    t_batch = time.perf_counter()
+    t_batch = t_start = time.perf_counter()
     try:
         for batch in collector:
             collect_s = time.perf_counter() - t_batch
@@ -198,10 +198,12 @@ def train(cfg, out: Path) -> dict:
             if episode_rewards:
                 scalars["train/episode_reward"] = sum(episode_rewards) / len(episode_rewards)
             _log(loggers, scalars, frames)
-            if frames >= next_eval or frames >= total:
+            out_of_time = (agent.time_limit_min is not None
+                           and time.perf_counter() - t_start >= 60 * agent.time_limit_min)
+            if frames >= next_eval or frames >= total or out_of_time:
                 last_eval = _evaluate(eval_env, env, actor, out, frames, loggers)
                 next_eval += agent.eval_every_frames
-            if frames >= next_ckpt or frames >= total:
+            if frames >= next_ckpt or frames >= total or out_of_time:
                 save_checkpoint(out, frames, actor, critic, optim, env, cfg)
                 next_ckpt += agent.checkpoint_every_frames
             bar.update(n)
@@ -209,6 +211,9 @@ def train(cfg, out: Path) -> dict:
                             ep_reward=f"{scalars.get('train/episode_reward', float('nan')):.1f}",
                             eval_f1=f"{last_eval.get('f1', float('nan')):.2f}")
             t_batch = time.perf_counter()
+            if out_of_time:
+                log.info("time limit of %g min reached at %d frames", agent.time_limit_min, frames)
+                break
     finally:
         bar.close()
         collector.shutdown()

@@ -43,6 +43,7 @@ class AgentConfig:
     curriculum_frames: int = 10_000
     eval_every_frames: int = 20_000
     checkpoint_every_frames: int = 20_000
+    time_limit_min: float | None = None
 
     def __post_init__(self) -> None:
         from dexdrummer.agents.residual import CONTROLS
@@ -69,6 +70,8 @@ class AgentConfig:
             problems.append("epochs >= 1, lr > 0 and at least one hidden layer are needed")
         if min(self.eval_every_frames, self.checkpoint_every_frames) < 1 or self.curriculum_frames < 0:
             problems.append("eval_every_frames and checkpoint_every_frames must be >= 1, curriculum_frames >= 0")
+        if self.time_limit_min is not None and self.time_limit_min <= 0:
+            problems.append(f"time_limit_min must be positive, not {self.time_limit_min}")
         if problems:
             raise ConfigError("agent: " + "; ".join(problems))
 

@@ -124,3 +124,12 @@ def test_a_corrupt_checkpoint_is_one_line(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "dexdrummer.cli", "eval", f"checkpoint={bad}"],
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2 and "not a readable checkpoint" in proc.stderr and "Traceback" not in proc.stderr
+
+
+@pytest.mark.slow
+def test_a_time_limit_ends_the_run_with_an_evaluation_and_a_checkpoint(tmp_path):
+    out = tmp_path / "timed"
+    args = [a for a in TINY if not a.startswith("agent.total_frames")]
+    assert main(["train", *args, "agent.total_frames=100000", "agent.time_limit_min=0.0001", f"out={out}"]) == 0
+    assert {p.name for p in (out / "checkpoints").iterdir()} == {"step_64.pt", "last.pt"}
+    assert (out / "eval" / "step_64.json").is_file()
