@@ -43,16 +43,19 @@ def episode(env, actor, video: bool = False):
     return metrics, record, match
 
 
-def evaluate(env, actor, baseline: bool = True) -> dict:
+def evaluate(env, actor, baseline: bool = True, frames: list | None = None) -> dict:
     """Metrics of one deterministic episode of ``actor`` on ``env`` (``make_eval_env``); with
-    ``baseline`` also the zero-residual episode's F1 as ``planner_only_f1``."""
+    ``baseline`` also the zero-residual episode's F1 as ``planner_only_f1``. A list passed as
+    ``frames`` receives the episode's video frames."""
     from dexdrummer.play import perform, performance_metrics
 
     extra = {}
     if baseline:
         record = perform(env, zero_actor(env.action_spec.shape[-1]), progress=False)
         extra["planner_only_f1"] = performance_metrics(env.base_env.task, record)[0]["f1"]
-    metrics, _, _ = episode(env, actor)
+    metrics, record, _ = episode(env, actor, video=frames is not None)
+    if frames is not None:
+        frames.extend(record["frames"])
     return {**metrics, **extra}
 
 

@@ -4,7 +4,7 @@ over each batch, TorchRL loggers.
 A run directory holds ``config.yaml``, ``logs/scalars/`` (TorchRL's CSV logger: one CSV per scalar,
 whatever other logger is chosen), ``checkpoints/`` (``step_N.pt`` and ``last.pt``: policy,
 value, optimiser, normaliser statistics, curriculum and frame count), ``eval/step_N.json``
-(deterministic evaluations) and ``learning_curve.png``.
+(deterministic evaluations; the last one with its video) and ``learning_curve.png``.
 """
 
 from __future__ import annotations
@@ -201,7 +201,8 @@ def train(cfg, out: Path) -> dict:
             out_of_time = (agent.time_limit_min is not None
                            and time.perf_counter() - t_start >= 60 * agent.time_limit_min)
             if frames >= next_eval or frames >= total or out_of_time:
-                last_eval = _evaluate(eval_env, env, actor, out, frames, loggers)
+                last_eval = _evaluate(eval_env, env, actor, out, frames, loggers,
+                                      video=frames >= total or out_of_time)
                 next_eval += agent.eval_every_frames
             if frames >= next_ckpt or frames >= total or out_of_time:
                 save_checkpoint(out, frames, actor, critic, optim, env, cfg)
@@ -223,11 +224,27 @@ def train(cfg, out: Path) -> dict:
     return last_eval
 
 
-def _evaluate(eval_env, train_env, actor, out: Path, frames: int, loggers) -> dict:
+def _evaluate(eval_env, train_env, actor, out: Path, frames: int, loggers, video: bool = False) -> dict:
+    """A deterministic evaluation, written to ``eval/step_N.json``; with ``video`` (the run's last
+    one) also ``eval/step_N.mp4``, logged to wandb when that is the logger and moviepy is there."""
     vecnorm_of(eval_env).load_state_dict(vecnorm_of(train_env).state_dict())
-    metrics = evaluate(eval_env, actor)
+    images = [] if video else None
+    metrics = evaluate(eval_env, actor, frames=images)
     (out / "eval").mkdir(exist_ok=True)
     (out / "eval" / f"step_{frames}.json").write_text(json.dumps({"frames": frames, **metrics}, indent=2))
+    if images:
+        import imageio.v2 as imageio
+        import numpy as np
+
+        fps = round(1 / eval_env.base_env.task.cfg.control_timestep)
+        imageio.mimwrite(out / "eval" / f"step_{frames}.mp4", images, fps=fps, macro_block_size=8)
+        for lg in loggers:
+            if type(lg).__name__ == "WandbLogger":
+                try:
+                    lg.log_video("eval/rollout", torch.from_numpy(np.stack(images)).permute(0, 3, 1, 2), step=frames,
+                                 fps=fps)
+                except ImportError as exc:  # wandb needs moviepy to encode video
+                    log.warning("rollout video not logged to wandb: %s", str(exc).splitlines()[0])
     _log(loggers, {f"eval/{k}": metrics[k] for k in ("f1", "precision", "recall", "stick_hold_ratio",
                                                     "stick_tip_trajectory_error_m", "arm_energy")}, frames)
     return metrics

@@ -133,3 +133,14 @@ def test_a_time_limit_ends_the_run_with_an_evaluation_and_a_checkpoint(tmp_path)
     assert main(["train", *args, "agent.total_frames=100000", "agent.time_limit_min=0.0001", f"out={out}"]) == 0
     assert {p.name for p in (out / "checkpoints").iterdir()} == {"step_64.pt", "last.pt"}
     assert (out / "eval" / "step_64.json").is_file()
+
+
+@pytest.mark.slow
+def test_wandb_logs_offline_into_the_run_directory(tmp_path, monkeypatch):
+    monkeypatch.delenv("WANDB_MODE", raising=False)
+    out = tmp_path / "wb"
+    assert main(["train", *TINY, "logger=wandb", "experiment=smoke_group", f"out={out}"]) == 0
+    runs = list((out / "wandb").glob("offline-run-*"))
+    assert len(runs) == 1 and list(runs[0].glob("*.wandb"))
+    assert (out / "logs" / "scalars" / "eval" / "f1.csv").is_file()  # the CSVs are written whatever the logger
+    assert (out / "eval" / "step_128.mp4").stat().st_size > 0  # the last evaluation leaves its video
