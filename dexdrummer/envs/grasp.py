@@ -16,7 +16,7 @@ import numpy as np
 
 from dexdrummer.envs.models import dg5f
 
-CONF_DIR = Path(__file__).resolve().parents[2] / "conf" / "grasp"
+CONF_DIR = Path(__file__).resolve().parents[2] / "conf" / "grasps"  # not "grasp": that is the root shortcut grasp=reactive/fixed
 
 
 @dataclass(frozen=True)

@@ -144,3 +144,25 @@ def test_wandb_logs_offline_into_the_run_directory(tmp_path, monkeypatch):
     assert len(runs) == 1 and list(runs[0].glob("*.wandb"))
     assert (out / "logs" / "scalars" / "eval" / "f1.csv").is_file()  # the CSVs are written whatever the logger
     assert (out / "eval" / "step_128.mp4").stat().st_size > 0  # the last evaluation leaves its video
+
+
+def test_the_papers_variants_shape_the_policy_and_its_rewards():
+    from dexdrummer.agents.setup import agent_config, make_training_env, reward_config, task_configs
+    from dexdrummer.config import compose
+    from dexdrummer.rewards import ContactCurriculum
+
+    def built(*overrides):
+        cfg = compose(["preset=smoke", "agent.num_envs=1", *overrides])
+        agent = agent_config(cfg)
+        train_task, _, noise = task_configs(cfg)
+        reward = reward_config(cfg, agent)
+        env = make_training_env(train_task, reward, agent, None, noise, 0)
+        return env, reward
+
+    env, reward = built("grasp=reactive", "drive=finger")
+    assert env.action_spec.shape[-1] == 27 and reward["terms"]["arm_energy"] is not None
+    assert any(isinstance(t, ContactCurriculum) for t in env.transform)
+    env, reward = built("grasp=fixed", "drive=arm")
+    assert env.action_spec.shape[-1] == 7  # the fingers hold the settled grasp: no finger actions
+    assert reward["terms"]["arm_energy"] is None  # the arm-driven baseline: no arm-energy penalty ...
+    assert not any(isinstance(t, ContactCurriculum) for t in env.transform)  # ... and no curriculum
