@@ -43,7 +43,8 @@ class TaskConfig:
     pd_interpolate: bool = True
     physics_timestep: float = 0.001
     hit_window_s: float = 0.05
-    strike_press: float = 0.03  # the plan drives the bead this far below a surface at a strike
+    strike_press: float = 0.04  # the plan drives the bead this far below a drum head at a strike ...
+    cymbal_strike_press: float | None = 0.035  # ... and below a cymbal (None: strike_press)
     debounce_s: float = 0.03
     grasp: str = "matched"
     grasp_mode: str = "reactive"  # or "fixed": finger targets frozen at the settled grasp

@@ -426,8 +426,13 @@ class SongTask(composer.Task):
         """Hands for the hits, then stick tip and tail per control step (dexdrummer.planning)."""
         # The tip site is the bead's centre: aim it one bead radius above the strike point, less the
         # press-through that makes a stroke reverse on the head rather than above it.
-        aim = drumstick.BEAD_RADIUS - self.cfg.strike_press
-        points = {p: tuple(np.asarray(self.layout.pieces[p].strike_point) + aim * np.asarray(self.layout.pieces[p].normal))
+        def aim(piece) -> float:
+            press = self.cfg.strike_press
+            if self.layout.pieces[piece].kind == "cymbal" and self.cfg.cymbal_strike_press is not None:
+                press = self.cfg.cymbal_strike_press
+            return drumstick.BEAD_RADIUS - press
+
+        points = {p: tuple(np.asarray(self.layout.pieces[p].strike_point) + aim(p) * np.asarray(self.layout.pieces[p].normal))
                   for p in self.layout.piece_names}
         tips = physics.data.site_xpos[self._tip_site].copy()
         if self.n_hands == 2:
@@ -659,17 +664,39 @@ class SongTask(composer.Task):
                 "plan_stick_head": 3 * n * L, "plan_stick_tail": 3 * n * L, "stick_grasped": n,
                 "prev_drum": 7, "next_drum": 7, "time_to_next_hit": 1}
 
-    def _update_score_state(self, t: float) -> None:
-        """The plan ahead and the score around time ``t``: the piece(s) of the last target hit at or
-        before ``t`` and of the next one (simultaneous hits set several entries), and the time to it."""
-        self._plan_ahead = self.plan.window(self._step, self.cfg.lookahead)
-        tip_ref, tail_ref = self.plan.window(self._step - 1, 1)
-        self._plan_ref = (tip_ref[:, 0], tail_ref[:, 0])
-        k = int(np.searchsorted(self._target_t, t, side="right"))  # the next target hit
+    def schedule_features(self, step: int, t: float) -> dict[str, np.ndarray]:
+        """The plan and score features of control step ``step`` at time ``t``, touching no physics.
+
+        ``plan_ahead``: the stick plan's (tip, tail) for steps ``step+1 .. step+lookahead``, each
+        (n_hands, lookahead, 3); ``plan_ref``: the plan's (tip, tail) at ``step``, each (n_hands, 3);
+        ``prev_drum`` / ``next_drum``: the piece(s) of the last target hit at or before ``t`` and of
+        the next one (simultaneous hits set several entries); ``time_to_next_hit``: (1,) seconds.
+        What the observations ``plan_stick_*``, ``prev_drum``, ``next_drum`` and
+        ``time_to_next_hit`` hold after step ``step`` (a deployment computes them from its clock).
+        """
+        if self.plan is None:
+            raise RuntimeError("the stick plan is made at the first episode: reset the environment first")
+        times = self.score.times if not hasattr(self, "_target_t") else self._target_t
+        onehot = self._onehot_at if hasattr(self, "_onehot_at") else self._chord_one_hots()
+        tip_ref, tail_ref = self.plan.window(step - 1, 1)
+        k = int(np.searchsorted(times, t, side="right"))  # the next target hit
         none = np.zeros(len(PIECES))
-        self._prev_drum = self._onehot_at[k - 1] if k > 0 else none
-        self._next_drum = self._onehot_at[k] if k < len(self._target_t) else none
-        self._time_to_next = np.array([self._target_t[k] - t if k < len(self._target_t) else self.episode_s - t])
+        return {
+            "plan_ahead": self.plan.window(step, self.cfg.lookahead),
+            "plan_ref": (tip_ref[:, 0], tail_ref[:, 0]),
+            "prev_drum": onehot[k - 1] if k > 0 else none,
+            "next_drum": onehot[k] if k < len(times) else none,
+            "time_to_next_hit": np.array([times[k] - t if k < len(times) else self.episode_s - t]),
+        }
+
+    def _update_score_state(self, t: float) -> None:
+        """The plan ahead and the score around time ``t`` (``schedule_features`` of this step)."""
+        f = self.schedule_features(self._step, t)
+        self._plan_ahead = f["plan_ahead"]
+        self._plan_ref = f["plan_ref"]
+        self._prev_drum = f["prev_drum"]
+        self._next_drum = f["next_drum"]
+        self._time_to_next = f["time_to_next_hit"]
 
     def _chord_one_hots(self) -> np.ndarray:
         """For each target hit, the one-hot of every piece struck at the same time."""
