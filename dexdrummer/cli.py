@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import os
 import sys
 from typing import Callable, Sequence
 
@@ -254,6 +255,75 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     return 0
 
 
+def _split_own(overrides: list[str], keys: tuple[str, ...]) -> tuple[dict[str, str], list[str]]:
+    """This command's own ``key=value`` options, and the rest."""
+    from dexdrummer.config import ConfigError
+
+    own, rest = {}, []
+    for o in overrides:
+        key, sep, value = o.partition("=")
+        if not sep:
+            raise ConfigError(f"expected KEY=VALUE, got {o!r}")
+        (own.__setitem__(key, value) if key in keys else rest.append(o))
+    return own, rest
+
+
+def _cmd_deploy(args: argparse.Namespace) -> int:
+    from omegaconf import OmegaConf
+
+    from dexdrummer.config import ConfigError
+    from dexdrummer.deploy.loop import deploy
+
+    own, rest = _split_own(args.overrides, ("checkpoint", "out", "robot", "mode", "latency_ms", "noise_std"))
+    twin = [o for o in rest if o.split("=", 1)[0].startswith("deploy.")]
+    try:
+        on_top = OmegaConf.from_dotlist([o for o in rest if o not in twin])
+    except Exception as exc:  # omegaconf's grammar errors
+        raise ConfigError(f"bad override: {str(exc).splitlines()[0]}") from None
+    m = deploy(own, on_top, twin)
+    stop = "completed" if m["completed"] else f"stopped: {m['stop_reason']}"
+    print(f"{m['song']} [{m['mode']} loop on {m['robot']}, latency {m['latency_ms']:g} ms, noise {m['noise_std']:g} rad]: "
+          f"F1 {m['f1']:.3f} (precision {m['precision']:.3f}, recall {m['recall']:.3f}), {stop}, period max deviation "
+          f"{m['period_max_abs_dev_ms']:.1f} ms -> {m['out']}")
+    return 0
+
+
+def _cmd_export_policy(args: argparse.Namespace) -> int:
+    from dexdrummer.config import ConfigError
+    from dexdrummer.deploy.export import export_policy, load_policy, meta_path
+
+    own, rest = _split_own(args.overrides, ("checkpoint", "out"))
+    if rest:
+        raise ConfigError(f"export-policy takes checkpoint= and out= only, not {rest[0]!r}")
+    if not own.get("checkpoint") or not own.get("out"):
+        raise ConfigError("export-policy needs checkpoint=PATH and out=FILE.pt")
+    path = export_policy(own["checkpoint"], own["out"])
+    _, meta = load_policy(path)  # what a deployment will load
+    print(f"wrote {path} and {meta_path(path).name} (observation {meta['obs_dim']}, action {meta['action_dim']}, "
+          f"{meta['task']} / {meta['song']}, {meta['frames']} frames)")
+    return 0
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from dexdrummer.sweep import launch
+
+    out = next((o.split("=", 1)[1] for o in args.overrides if o.startswith("out=")), f"runs/sweeps/{args.name}")
+    rest = [o for o in args.overrides if not o.startswith("out=")]
+    launch(args.name, Path(out).resolve(), rest)
+    print(f"sweep {args.name} -> {out} (dexdrummer report {out})")
+    return 0
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from dexdrummer.report import write_report
+
+    out = next((o.split("=", 1)[1] for o in args.overrides if o.startswith("out=")), None)
+    print(f"wrote {write_report(args.sweep_dir, out)}")
+    return 0
+
+
 def _cmd_play_all(args: argparse.Namespace) -> int:
     from dexdrummer.config import ConfigError
     from dexdrummer.play_all import play_all
@@ -341,6 +411,24 @@ def build_parser() -> argparse.ArgumentParser:
     p = add("eval", _cmd_eval, "evaluate a trained policy as `play` does (checkpoint=PATH [song=...] [out=DIR])")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
 
+    p = add("deploy", _cmd_deploy, "run a trained policy at 20 Hz on a robot and score it (checkpoint=PATH "
+                                   "[song=...] [robot=sim_twin] [mode=closed|open] [latency_ms=20] [noise_std=...] "
+                                   "[deploy.KEY=VALUE] [out=DIR])")
+    p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
+
+    p = add("export-policy", _cmd_export_policy, "write a checkpoint's policy as TorchScript and JSON "
+                                                 "(checkpoint=PATH out=FILE.pt)")
+    p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
+
+    p = add("sweep", _cmd_sweep, "run a grid of training runs from sweeps/NAME.yaml through hydra's launchers "
+                                 "([out=DIR] [hydra/launcher=submitit_slurm] [KEY=VALUE ...])")
+    p.add_argument("name")
+    p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
+
+    p = add("report", _cmd_report, "the tables and figures of a sweep from its run directories ([out=DIR])")
+    p.add_argument("sweep_dir")
+    p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
+
     p = add("play-all", _cmd_play_all, "play every built-in song on its task and tabulate F1 and hold "
                                        "([songs=a,b] [workers=2] [video=false] [out=DIR] [KEY=VALUE ...])")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
@@ -369,6 +457,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.WARNING,
                         format="%(levelname)s %(name)s: %(message)s")
     logging.getLogger("dexdrummer").setLevel(logging.DEBUG if args.verbose else logging.INFO)
+    # TorchRL logs routine INFO lines to stdout, which would break `--json` output; it reads its
+    # level from RL_LOGGING_LEVEL when first imported.
+    os.environ.setdefault("RL_LOGGING_LEVEL", "DEBUG" if args.verbose else "WARNING")
+    logging.getLogger("torchrl").setLevel(os.environ["RL_LOGGING_LEVEL"])
     try:
         return int(args.func(args) or 0)
     except DexDrummerError as exc:

@@ -1,0 +1,166 @@
+"""``dexdrummer report SWEEP_DIR``: the tables and figures of a sweep, from its run directories.
+
+Reads each run's ``config.yaml`` and ``eval/step_N.json`` (no network, no wandb account), writes
+``summary.csv`` (one row per run), ``report.md`` with a table per condition (the swept keys, seeds
+pooled: mean and spread), the reactive-over-fixed ratio of mean F1 per difficulty when the grasp
+was swept (the paper's Fig. 5 figure: 1.87x Easy, 1.22x Hard), and ``learning_curves.png``.
+Conditions of the grid with no finished run are listed, never dropped.
+"""
+
+from __future__ import annotations
+
+import csv
+import itertools
+import json
+from pathlib import Path
+
+import numpy as np
+
+from dexdrummer.errors import DexDrummerError
+
+METRICS = ("f1", "stick_hold_ratio", "stick_tip_trajectory_error_m", "arm_energy")
+
+
+class ReportError(DexDrummerError):
+    """Nothing to report on."""
+
+
+def _grid(sweep_dir: Path) -> dict[str, list[str]]:
+    """The swept keys and their values, from hydra's ``multirun.yaml``."""
+    import yaml
+
+    path = sweep_dir / "multirun.yaml"
+    if not path.is_file():
+        return {}
+    hydra = yaml.safe_load(path.read_text()).get("hydra", {})
+    params = dict((hydra.get("sweeper") or {}).get("params") or {})
+    # Keys swept on the command line (`song=a,b`) are overrides rather than sweeper params.
+    for override in (hydra.get("overrides") or {}).get("task") or []:
+        key, _, values = str(override).partition("=")
+        if "," in values and not values.startswith("["):
+            params[key] = values
+    return {k.lstrip("+"): [v.strip() for v in str(values).split(",")] for k, values in params.items()}
+
+
+def _runs(sweep_dir: Path) -> list[dict]:
+    import yaml
+
+    rows = []
+    for cfg_path in sorted(sweep_dir.glob("*/config.yaml")):
+        run = cfg_path.parent
+        cfg = yaml.safe_load(cfg_path.read_text())
+        evals = sorted(((int(p.stem.split("_")[1]), json.loads(p.read_text())) for p in run.glob("eval/step_*.json")))
+        row = {"run": run.name, "status": "done" if (run / "DONE").is_file() else
+               ("failed" if (run / "error.txt").is_file() else "unfinished"),
+               "song": cfg.get("song") or cfg.get("task", {}).get("song"), "task": cfg.get("task", {}).get("name"),
+               "grasp": cfg.get("grasp") or cfg.get("task", {}).get("grasp_mode"),
+               "drive": (cfg.get("agent") or {}).get("drive") if cfg.get("drive") is None else cfg.get("drive"),
+               "control": (cfg.get("agent") or {}).get("control") if cfg.get("control") is None else cfg.get("control"),
+               "condition": cfg.get("condition"), "seed": cfg.get("seed"), "curve": [(f, m["f1"]) for f, m in evals]}
+        last = evals[-1][1] if evals else {}
+        row.update({k: last.get(k) for k in METRICS})
+        row["frames"] = evals[-1][0] if evals else None
+        row["planner_only_f1"] = last.get("planner_only_f1")
+        rows.append(row)
+    return rows
+
+
+def _key(row: dict, keys: list[str]) -> tuple:
+    return tuple(str(row.get(k)) for k in keys)
+
+
+def _difficulty(song: str | None) -> str:
+    from dexdrummer.music.library import SONGS
+
+    return SONGS[song].difficulty if song in SONGS else "other"
+
+
+def _fmt(values) -> str:
+    values = [v for v in values if v is not None]
+    if not values:
+        return "-"
+    return f"{np.mean(values):.2f}" + (f" ± {np.std(values):.2f}" if len(values) > 1 else "")
+
+
+def write_report(sweep_dir: str | Path, out: str | Path | None = None) -> Path:
+    sweep_dir = Path(sweep_dir)
+    if not sweep_dir.is_dir():
+        raise ReportError(f"no sweep directory at {sweep_dir}")
+    rows = _runs(sweep_dir)
+    if not rows:
+        raise ReportError(f"{sweep_dir}: no run directories (with a config.yaml) in it")
+    out = Path(out) if out else sweep_dir / "report"
+    out.mkdir(parents=True, exist_ok=True)
+    grid = _grid(sweep_dir)
+    keys = [k for k in grid if k != "seed"] or ["song"]
+
+    with (out / "summary.csv").open("w", newline="") as f:
+        fields = ["run", "status", "task", "song", "grasp", "drive", "control", "condition", "seed", "frames",
+                  *METRICS, "planner_only_f1"]
+        writer = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
+        writer.writeheader()
+        writer.writerows(rows)
+
+    done = [r for r in rows if r["f1"] is not None]
+    lines = [f"# Report: {sweep_dir.name}", "", f"{len(rows)} runs ({sum(r['status'] == 'done' for r in rows)} done, "
+             f"{sum(r['status'] == 'failed' for r in rows)} failed); one row per run in `summary.csv`.", "",
+             "| " + " | ".join(keys) + " | runs | F1 | hold | tip error (m) | arm energy |",
+             "|" + "---|" * (len(keys) + 5)]
+    groups: dict[tuple, list[dict]] = {}
+    for r in done:
+        groups.setdefault(_key(r, keys), []).append(r)
+    for k in sorted(groups):
+        g = groups[k]
+        lines.append("| " + " | ".join(k) + f" | {len(g)} | " + " | ".join(_fmt([r[m] for r in g]) for m in METRICS) + " |")
+    if "grasp" in keys:
+        lines += ["", "Reactive over fixed grasp, ratio of mean F1 (the paper: 1.87x Easy, 1.22x Hard):", ""]
+        for difficulty in ("easy", "hard", "exercise", "sequence", "other"):
+            f1 = {g: [r["f1"] for r in done if r["grasp"] == g and _difficulty(r["song"]) == difficulty]
+                  for g in ("fixed", "reactive")}
+            if f1["fixed"] and f1["reactive"]:
+                ratio = np.mean(f1["reactive"]) / max(np.mean(f1["fixed"]), 1e-9)
+                lines.append(f"- {difficulty}: {np.mean(f1['reactive']):.2f} / {np.mean(f1['fixed']):.2f} = {ratio:.2f}x")
+    expected = set(itertools.product(*[grid[k] for k in keys])) if grid else set()
+    missing = sorted(expected - {tuple(str(x) for x in k) for k in groups})
+    lines += ["", "Missing conditions (no finished run): " + (", ".join(
+        "(" + ", ".join(f"{k}={v}" for k, v in zip(keys, m)) + ")" for m in missing) if missing else "none.")]
+    for r in rows:
+        if r["status"] == "failed":
+            first = (sweep_dir / r["run"] / "error.txt").read_text().splitlines()[0]
+            lines.append(f"- failed: `{r['run']}`: {first}")
+    if _curves_png(groups, out / "learning_curves.png"):
+        lines += ["", "![Learning curves](learning_curves.png)"]
+    path = out / "report.md"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def _curves_png(groups: dict, path: Path) -> bool:
+    """Evaluation F1 against frames per condition: the mean over seeds, the band their range."""
+    curves = {k: [r["curve"] for r in g if len(r["curve"]) > 0] for k, g in groups.items()}
+    curves = {k: c for k, c in curves.items() if c}
+    if not curves:
+        return False
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for k, runs in sorted(curves.items()):
+        frames = sorted({f for run in runs for f, _ in run})
+        values = np.array([[dict(run).get(f, np.nan) for f in frames] for run in runs])
+        mean = np.nanmean(values, axis=0)
+        line, = ax.plot(frames, mean, "o-", label=", ".join(k), markersize=3)
+        if len(runs) > 1:
+            ax.fill_between(frames, np.nanmin(values, axis=0), np.nanmax(values, axis=0), color=line.get_color(),
+                            alpha=0.2)
+    ax.set_xlabel("frames")
+    ax.set_ylabel("evaluation F1")
+    ax.set_ylim(-0.02, 1.02)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return True

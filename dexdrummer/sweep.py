@@ -1,0 +1,102 @@
+"""``dexdrummer sweep NAME``: a grid of training runs from ``sweeps/NAME.yaml`` through hydra's multirun.
+
+A sweep file is a hydra config on top of ``conf/config.yaml`` whose ``hydra.sweeper.params`` is the
+grid. Runs go through hydra's launchers: ``joblib`` (processes on this machine, the default) or
+``submitit_slurm`` (``hydra/launcher=submitit_slurm hydra.launcher.partition=... timeout_min=...
+gpus_per_node=... cpus_per_task=...``), unchanged. Each run's directory is named by its overrides,
+so a relaunch finds the runs that finished (``DONE``) and skips them; a run that fails leaves
+``error.txt`` and does not stop the others.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import sys
+import traceback
+from pathlib import Path
+
+from dexdrummer.config import ConfigError, config_dir
+
+log = logging.getLogger(__name__)
+SWEEPS_DIR = Path(__file__).resolve().parents[1] / "sweeps"
+
+
+def sweep_names() -> list[str]:
+    return sorted(p.stem for p in SWEEPS_DIR.glob("*.yaml"))
+
+
+def hydra_args(name: str, out: Path, overrides: list[str], launcher: str = "joblib") -> list[str]:
+    if name not in sweep_names():
+        raise ConfigError(f"unknown sweep {name!r} (sweeps: {', '.join(sweep_names())})")
+    given = {o.split("=", 1)[0] for o in overrides}
+    args = ["-m", f"--config-dir={SWEEPS_DIR}", f"--config-name={name}",
+            f"hydra.searchpath=[file://{config_dir()}]", f"hydra.sweep.dir={out}",
+            "hydra.sweep.subdir=${hydra.job.override_dirname}", "hydra.job.chdir=false",
+            "hydra.job.config.override_dirname.exclude_keys=[out,progress,hydra.launcher.n_jobs]"]
+    if "hydra/launcher" not in given:
+        args += [f"hydra/launcher={launcher}"]
+        if launcher == "joblib" and "hydra.launcher.n_jobs" not in given:
+            args += ["hydra.launcher.n_jobs=2"]
+    return args + list(overrides)
+
+
+def run_one(cfg) -> dict:
+    """One run of a sweep, in its own directory; never raises, so the other runs go on."""
+    from hydra.core.hydra_config import HydraConfig
+    from omegaconf import OmegaConf, open_dict
+
+    out = Path(HydraConfig.get().runtime.output_dir)
+    if (out / "DONE").is_file():
+        log.info("%s: finished before, skipped", out.name)
+        return json.loads((out / "DONE").read_text())
+    (out / "error.txt").unlink(missing_ok=True)
+    try:
+        condition = cfg.get("condition")
+        if condition is not None:
+            if condition not in (cfg.get("conditions") or {}):
+                raise ConfigError(f"unknown condition {condition!r}")
+            cfg = OmegaConf.merge(cfg, cfg.conditions[condition])
+        with open_dict(cfg):
+            cfg.out = str(out)
+        if cfg.get("control") == "planner_only":
+            metrics = _planner_only(cfg, out)
+        else:
+            from dexdrummer.agents.ppo import train
+
+            metrics = train(cfg, out)
+    except Exception as exc:  # a failed run must not stop the sweep
+        (out / "error.txt").write_text(f"{type(exc).__name__}: {exc}\n\n{traceback.format_exc()}")
+        log.error("%s failed: %s", out.name, exc)
+        return {"error": str(exc)}
+    summary = {k: metrics.get(k) for k in ("f1", "stick_hold_ratio", "planner_only_f1")}
+    (out / "DONE").write_text(json.dumps(summary))
+    return summary
+
+
+def _planner_only(cfg, out: Path) -> dict:
+    """The planner alone: `play`, written as an evaluation at frame 0 so the report reads it too."""
+    from omegaconf import OmegaConf, open_dict
+
+    from dexdrummer.play import play
+
+    with open_dict(cfg):
+        cfg.video = False
+    metrics = play(cfg)
+    (out / "eval").mkdir(exist_ok=True)
+    (out / "eval" / "step_0.json").write_text(json.dumps({"frames": 0, **metrics}, indent=2))
+    (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
+    return metrics
+
+
+def launch(name: str, out: Path, overrides: list[str]) -> None:
+    """Runs the sweep in this process through ``hydra.main`` (hydra parses ``sys.argv``)."""
+    import hydra
+
+    main = hydra.main(config_path=None, config_name=None, version_base="1.3")(run_one)
+    argv = sys.argv
+    sys.argv = [argv[0], *hydra_args(name, out, overrides)]
+    try:
+        main()
+    finally:
+        sys.argv = argv
