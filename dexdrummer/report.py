@@ -132,7 +132,24 @@ def write_report(sweep_dir: str | Path, out: str | Path | None = None) -> Path:
         lines += ["", "![Learning curves](learning_curves.png)"]
     path = out / "report.md"
     path.write_text("\n".join(lines) + "\n")
+    _log_to_wandb(out)
     return path
+
+
+def _log_to_wandb(out: Path) -> None:
+    """When a wandb run is active, the report's table and figures as panels of that run."""
+    try:
+        import wandb
+    except ImportError:
+        return
+    if wandb.run is None:
+        return
+    with (out / "summary.csv").open() as f:
+        rows = list(csv.reader(f))
+    panels = {"report/summary": wandb.Table(columns=rows[0], data=rows[1:])}
+    if (out / "learning_curves.png").is_file():
+        panels["report/learning_curves"] = wandb.Image(str(out / "learning_curves.png"))
+    wandb.log(panels)
 
 
 def _curves_png(groups: dict, path: Path) -> bool:
