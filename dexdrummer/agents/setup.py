@@ -169,7 +169,8 @@ def make_eval_env(task_cfg, reward: dict, agent: AgentConfig, arm_costs=None, se
     from torchrl.envs import VecNormV2
 
     env = make_agent_env(task_cfg, reward, agent, arm_costs, 0.0, seed)
-    env.append_transform(VecNormV2(in_keys=["observation"], decay=0.9999, reduce_batch_dims=True))
+    # Frozen: evaluation normalises with the training statistics loaded into it and must not move them.
+    env.append_transform(VecNormV2(in_keys=["observation"], decay=0.9999, reduce_batch_dims=True).freeze())
     return env
 
 

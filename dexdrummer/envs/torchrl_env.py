@@ -125,7 +125,7 @@ class DrumEnv(EnvBase):
 def make_env(cfg: Mapping[str, Any] | TaskConfig, seed: int | None = None, transforms: bool = True,
              reward: Mapping[str, Any] | None = None, observation_transforms=()) -> EnvBase:
     """The whole environment of a task config: the stage with its observations concatenated
-    into ``"observation"`` (in Table II's order; the named keys stay), and with ``reward`` (a
+    into ``"observation"`` (the named keys stay), and with ``reward`` (a
     ``conf/reward`` mapping) its reward terms. ``observation_transforms`` (e.g. observation
     noise) act on the named observations before they are concatenated."""
     task_cfg = cfg if isinstance(cfg, TaskConfig) else TaskConfig.from_dict(cfg)
@@ -135,6 +135,8 @@ def make_env(cfg: Mapping[str, Any] | TaskConfig, seed: int | None = None, trans
     env = TransformedEnv(env)
     for t in observation_transforms:
         env.append_transform(t)
+    # CatTensors sorts its keys by name: "observation" holds them in alphabetical order, not in
+    # OBSERVATION_KEYS' (Table II's) order. Trained checkpoints depend on it; deploy/export.py reorders.
     env.append_transform(CatTensors(list(OBSERVATION_KEYS), "observation", del_keys=False))
     if reward is not None:
         from dexdrummer.rewards import make_reward
