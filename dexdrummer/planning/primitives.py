@@ -66,7 +66,8 @@ def clearance_lift(a: np.ndarray, b: np.ndarray, surfaces: Sequence[Surface], cl
                    margin: float = 0.02, endpoint_zone: float = 0.05, samples: int = 64) -> float:
     """The least lift of the half-sine bump from ``a`` to ``b`` that keeps the tip ``clearance``
     above every surface it passes over (the rim plus ``margin``), away from the two strike points
-    themselves (within ``endpoint_zone`` of them the stroke lands, so it may be low)."""
+    themselves (within ``endpoint_zone`` of them the stroke lands, so it may be low). The stroke
+    actually flown (``stroke_shape``) is nowhere below this half sine, so the clearance holds."""
     phase = (np.arange(samples) + 0.5) / samples
     line = a + phase[:, None] * (b - a)
     bump = np.sin(np.pi * phase)
