@@ -282,8 +282,8 @@ def _cmd_deploy(args: argparse.Namespace) -> int:
         raise ConfigError(f"bad override: {str(exc).splitlines()[0]}") from None
     m = deploy(own, on_top, twin)
     stop = "completed" if m["completed"] else f"stopped: {m['stop_reason']}"
-    print(f"{m['song']} [{m['mode']} loop on {m['robot']}, latency {m['latency_ms']:g} ms, noise {m['noise_std']:g} rad]: "
-          f"F1 {m['f1']:.3f} (precision {m['precision']:.3f}, recall {m['recall']:.3f}), {stop}, period max deviation "
+    print(f"{m['song']} [{m['mode']} loop on {m['robot']}, latency {m['latency_ms']:g} ms, "
+          f"noise {m['noise_std']:g} rad]: F1 {m['f1']:.3f} (precision {m['precision']:.3f}, recall {m['recall']:.3f}), {stop}, period max deviation "
           f"{m['period_max_abs_dev_ms']:.1f} ms -> {m['out']}")
     return 0
 
@@ -319,8 +319,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 def _cmd_report(args: argparse.Namespace) -> int:
     from dexdrummer.report import write_report
 
-    out = next((o.split("=", 1)[1] for o in args.overrides if o.startswith("out=")), None)
-    print(f"wrote {write_report(args.sweep_dir, out)}")
+    own = dict(o.split("=", 1) for o in args.overrides if "=" in o)
+    print(f"wrote {write_report(args.sweep_dir, own.get('out'), own.get('group'))}")
     return 0
 
 
@@ -425,7 +425,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("name")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
 
-    p = add("report", _cmd_report, "the tables and figures of a sweep from its run directories ([out=DIR])")
+    p = add("report", _cmd_report, "the tables and figures of a sweep from its run directories, or of "
+                                   "wandb:ENTITY/PROJECT's runs ([out=DIR] [group=G])")
     p.add_argument("sweep_dir")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
 

@@ -1,6 +1,7 @@
 """``dexdrummer report SWEEP_DIR``: the tables and figures of a sweep, from its run directories.
 
-Reads each run's ``config.yaml`` and ``eval/step_N.json`` (no network, no wandb account), writes
+Reads each run's ``config.yaml`` and ``eval/step_N.json`` (no network, no wandb account), or
+with ``wandb:ENTITY/PROJECT`` the runs of a wandb project, and writes
 ``summary.csv`` (one row per run), ``report.md`` with a table per condition (the swept keys, seeds
 pooled: mean and spread), the reactive-over-fixed ratio of mean F1 per difficulty when the grasp
 was swept (the paper's Fig. 5 figure: 1.87x Easy, 1.22x Hard), and ``learning_curves.png``.
@@ -42,26 +43,51 @@ def _grid(sweep_dir: Path) -> dict[str, list[str]]:
     return {k.lstrip("+"): [v.strip() for v in str(values).split(",")] for k, values in params.items()}
 
 
+def _row(name: str, status: str, cfg: dict, evals: list[tuple[int, dict]]) -> dict:
+    """One run's row from its config and its evaluations ``(frames, metrics)``, oldest first."""
+    agent, task = cfg.get("agent") or {}, cfg.get("task") or {}
+    row = {"run": name, "status": status, "song": cfg.get("song") or task.get("song"), "task": task.get("name"),
+           "grasp": cfg.get("grasp") or task.get("grasp_mode"), "drive": cfg.get("drive") or agent.get("drive"),
+           "control": cfg.get("control") or agent.get("control"), "condition": cfg.get("condition"),
+           "seed": cfg.get("seed"), "curve": [(f, m["f1"]) for f, m in evals if m.get("f1") is not None]}
+    last = evals[-1][1] if evals else {}
+    row.update({k: last.get(k) for k in METRICS})
+    row["frames"] = evals[-1][0] if evals else None
+    row["planner_only_f1"] = last.get("planner_only_f1")
+    return row
+
+
 def _runs(sweep_dir: Path) -> list[dict]:
     import yaml
 
     rows = []
     for cfg_path in sorted(sweep_dir.glob("*/config.yaml")):
         run = cfg_path.parent
-        cfg = yaml.safe_load(cfg_path.read_text())
         evals = sorted(((int(p.stem.split("_")[1]), json.loads(p.read_text())) for p in run.glob("eval/step_*.json")))
-        row = {"run": run.name, "status": "done" if (run / "DONE").is_file() else
-               ("failed" if (run / "error.txt").is_file() else "unfinished"),
-               "song": cfg.get("song") or cfg.get("task", {}).get("song"), "task": cfg.get("task", {}).get("name"),
-               "grasp": cfg.get("grasp") or cfg.get("task", {}).get("grasp_mode"),
-               "drive": (cfg.get("agent") or {}).get("drive") if cfg.get("drive") is None else cfg.get("drive"),
-               "control": (cfg.get("agent") or {}).get("control") if cfg.get("control") is None else cfg.get("control"),
-               "condition": cfg.get("condition"), "seed": cfg.get("seed"), "curve": [(f, m["f1"]) for f, m in evals]}
-        last = evals[-1][1] if evals else {}
-        row.update({k: last.get(k) for k in METRICS})
-        row["frames"] = evals[-1][0] if evals else None
-        row["planner_only_f1"] = last.get("planner_only_f1")
-        rows.append(row)
+        status = "done" if (run / "DONE").is_file() else ("failed" if (run / "error.txt").is_file() else "unfinished")
+        rows.append(_row(run.name, status, yaml.safe_load(cfg_path.read_text()), evals))
+    return rows
+
+
+def wandb_runs(project: str, group: str | None = None, api=None) -> list[dict]:
+    """The rows of a wandb project's runs (``ENTITY/PROJECT``, optionally one group), from the
+    config and the ``eval/*`` scalars that ``dexdrummer train`` logs there."""
+    if api is None:
+        import wandb
+
+        api = wandb.Api()
+    try:
+        runs = api.runs(project, filters={"group": group} if group else None)
+    except Exception as exc:  # wandb raises its own kinds for a missing project, no network, no key
+        raise ReportError(f"wandb: cannot read runs of {project!r} ({type(exc).__name__}: {exc})") from None
+    rows = []
+    for run in runs:
+        evals = []
+        # TorchRL's WandbLogger logs each group's step beside it: "eval/step" is the frame count.
+        for h in run.scan_history(keys=["eval/step", *(f"eval/{k}" for k in METRICS)]):
+            evals.append((int(h["eval/step"]), {k: h.get(f"eval/{k}") for k in METRICS}))
+        status = "done" if run.state == "finished" else ("failed" if run.state in ("failed", "crashed") else "unfinished")
+        rows.append(_row(run.name, status, dict(run.config), sorted(evals, key=lambda e: e[0])))
     return rows
 
 
@@ -82,17 +108,30 @@ def _fmt(values) -> str:
     return f"{np.mean(values):.2f}" + (f" ± {np.std(values):.2f}" if len(values) > 1 else "")
 
 
-def write_report(sweep_dir: str | Path, out: str | Path | None = None) -> Path:
-    sweep_dir = Path(sweep_dir)
-    if not sweep_dir.is_dir():
-        raise ReportError(f"no sweep directory at {sweep_dir}")
-    rows = _runs(sweep_dir)
-    if not rows:
-        raise ReportError(f"{sweep_dir}: no run directories (with a config.yaml) in it")
-    out = Path(out) if out else sweep_dir / "report"
+SWEPT = ("task", "song", "grasp", "drive", "control", "condition")
+
+
+def write_report(source: str | Path, out: str | Path | None = None, group: str | None = None, api=None) -> Path:
+    """The report of a sweep directory, or of a wandb project's runs (``wandb:ENTITY/PROJECT``;
+    ``out`` is then required and the swept keys are those that vary across the runs)."""
+    if str(source).startswith("wandb:"):
+        if out is None:
+            raise ReportError("a report of wandb runs needs out=DIR")
+        name, rows, grid = str(source)[len("wandb:"):], wandb_runs(str(source)[len("wandb:"):], group, api), {}
+        keys = [k for k in SWEPT if len({str(r.get(k)) for r in rows}) > 1] or ["song"]
+        if not rows:
+            raise ReportError(f"wandb: no runs in {name}" + (f" (group {group})" if group else ""))
+    else:
+        sweep_dir = Path(source)
+        if not sweep_dir.is_dir():
+            raise ReportError(f"no sweep directory at {sweep_dir}")
+        name, rows, grid = sweep_dir.name, _runs(sweep_dir), _grid(sweep_dir)
+        if not rows:
+            raise ReportError(f"{sweep_dir}: no run directories (with a config.yaml) in it")
+        keys = [k for k in grid if k != "seed"] or ["song"]
+        out = out or sweep_dir / "report"
+    out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    grid = _grid(sweep_dir)
-    keys = [k for k in grid if k != "seed"] or ["song"]
 
     with (out / "summary.csv").open("w", newline="") as f:
         fields = ["run", "status", "task", "song", "grasp", "drive", "control", "condition", "seed", "frames",
@@ -102,7 +141,7 @@ def write_report(sweep_dir: str | Path, out: str | Path | None = None) -> Path:
         writer.writerows(rows)
 
     done = [r for r in rows if r["f1"] is not None]
-    lines = [f"# Report: {sweep_dir.name}", "", f"{len(rows)} runs ({sum(r['status'] == 'done' for r in rows)} done, "
+    lines = [f"# Report: {name}", "", f"{len(rows)} runs ({sum(r['status'] == 'done' for r in rows)} done, "
              f"{sum(r['status'] == 'failed' for r in rows)} failed); one row per run in `summary.csv`.", "",
              "| " + " | ".join(keys) + " | runs | F1 | hold | tip error (m) | arm energy |",
              "|" + "---|" * (len(keys) + 5)]
@@ -126,7 +165,8 @@ def write_report(sweep_dir: str | Path, out: str | Path | None = None) -> Path:
         "(" + ", ".join(f"{k}={v}" for k, v in zip(keys, m)) + ")" for m in missing) if missing else "none.")]
     for r in rows:
         if r["status"] == "failed":
-            first = (sweep_dir / r["run"] / "error.txt").read_text().splitlines()[0]
+            error = Path(source) / r["run"] / "error.txt"
+            first = error.read_text().splitlines()[0] if error.is_file() else "(see the run)"
             lines.append(f"- failed: `{r['run']}`: {first}")
     if _curves_png(groups, out / "learning_curves.png"):
         lines += ["", "![Learning curves](learning_curves.png)"]

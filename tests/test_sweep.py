@@ -72,3 +72,36 @@ def test_an_unknown_sweep_is_one_line(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "dexdrummer.cli", "sweep", "nope", f"out={tmp_path}"],
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2 and "unknown sweep 'nope'" in proc.stderr and "Traceback" not in proc.stderr
+
+
+class _FakeRun:
+    def __init__(self, name, grasp, f1s):
+        self.name, self.state = name, "finished"
+        self.config = {"song": "rock_easy", "grasp": grasp, "seed": 0, "task": {"name": "bimanual_song"}}
+        self._history = [{"eval/step": 100 * (i + 1), "eval/f1": f, "eval/stick_hold_ratio": 1.0,
+                          "eval/stick_tip_trajectory_error_m": 0.01, "eval/arm_energy": 20.0} for i, f in enumerate(f1s)]
+
+    def scan_history(self, keys):
+        return [{k: h[k] for k in keys if k in h} for h in self._history]
+
+
+class _FakeApi:
+    def __init__(self, runs):
+        self._runs = runs
+        self.asked = None
+
+    def runs(self, path, filters=None):
+        self.asked = (path, filters)
+        return self._runs
+
+
+def test_the_report_reads_runs_from_a_wandb_project(tmp_path):
+    from dexdrummer.report import write_report
+
+    api = _FakeApi([_FakeRun("a", "fixed", [0.2, 0.4]), _FakeRun("b", "reactive", [0.5, 0.8])])
+    path = write_report("wandb:lab/dexdrummer", tmp_path / "r", group="fig5", api=api)
+    assert api.asked == ("lab/dexdrummer", {"group": "fig5"})
+    report = path.read_text()
+    assert "| fixed | 1 | 0.40 |" in report and "| reactive | 1 | 0.80 |" in report
+    assert "easy: 0.80 / 0.40 = 2.00x" in report  # the ratio of the final evaluations' F1
+    assert (tmp_path / "r" / "learning_curves.png").is_file()
