@@ -35,9 +35,10 @@ import csv
 import json
 import logging
 import time
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -70,7 +71,7 @@ class LoopConfig:
     warmup_calls: int = 5
 
     @classmethod
-    def from_dict(cls, cfg: Mapping[str, Any], period_s: float) -> "LoopConfig":
+    def from_dict(cls, cfg: Mapping[str, Any], period_s: float) -> LoopConfig:
         try:
             c = cls(period_s=float(period_s), joint_limit_margin_rad=float(cfg.get("joint_limit_margin_rad", 0.02)),
                     overrun_factor=float(cfg.get("overrun_factor", 1.0)),
@@ -490,7 +491,12 @@ def deploy(own: Mapping[str, str], run_overrides=None, deploy_overrides: Sequenc
     from dexdrummer.deploy.export import export_policy, load_policy
     from dexdrummer.deploy.robot import SimTwinRobot, TwinSettings
     from dexdrummer.deploy.tracker import StickTracker, TrackerConfig
-    from dexdrummer.play import arm_costs, performance_metrics, run_dir, write_performance
+    from dexdrummer.play import (
+        arm_costs,
+        performance_metrics,
+        run_dir,
+        write_performance,
+    )
 
     twin_cfg = load_twin_config(deploy_overrides)
     robot_kind = own.get("robot", twin_cfg.get("robot", "sim_twin"))

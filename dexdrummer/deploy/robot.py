@@ -28,8 +28,9 @@ The twin is also the referee: its task detects the hits (``played_score()``) and
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, Mapping, Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -96,8 +97,9 @@ class TwinCamera:
 
     def __init__(self, physics, name: str, width: int, height: int, shadows: bool = True,
                  reflections: bool = True, skybox: bool = True):
-        import mujoco
         from concurrent.futures import ThreadPoolExecutor
+
+        import mujoco
 
         self._physics = physics
         self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="twin-camera")
@@ -191,7 +193,7 @@ class TwinSettings:
             raise RobotError(f"msaa_samples {self.msaa_samples}: must not be negative")
 
     @classmethod
-    def from_dict(cls, cfg: Mapping[str, Any], **changes) -> "TwinSettings":
+    def from_dict(cls, cfg: Mapping[str, Any], **changes) -> TwinSettings:
         render = cfg.get("render", {}) or {}
         try:
             s = cls(latency_s=float(cfg.get("latency_ms", 20.0)) / 1000, noise_std=float(cfg.get("noise_std", 0.0)),
@@ -234,7 +236,7 @@ class SimTwinRobot:
         self._rng = np.random.default_rng(settings.seed)
         self.dt = self.task.control_timestep
         # The command delay line: one row per physics step of latency, filled with the settled command.
-        self._delay = int(round(settings.latency_s / physics.model.opt.timestep))
+        self._delay = round(settings.latency_s / physics.model.opt.timestep)
         self._line = np.repeat(physics.data.ctrl.copy()[None], self._delay + 1, axis=0)
         self._k = 0
         self._undelayed = physics.data.ctrl.copy()
@@ -348,7 +350,7 @@ class SimTwinRobot:
         """Let simulated time pass with the robot holding (after ``hold()``); stops at the song's end."""
         if not self.holding:
             raise RobotError("idle() is for a holding robot: hold() first")
-        for _ in range(int(round(seconds / self.dt))):
+        for _ in range(round(seconds / self.dt)):
             if self.finished:
                 return
             self.finished = bool(self.env.step(self._hold_action).last())

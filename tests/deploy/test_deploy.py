@@ -84,7 +84,13 @@ def test_the_exported_policy_gives_the_actors_actions_on_the_same_observations(c
 
     from dexdrummer.agents.checkpoint import load_checkpoint
     from dexdrummer.agents.models import make_actor
-    from dexdrummer.agents.setup import agent_config, make_eval_env, reward_config, task_configs, vecnorm_of
+    from dexdrummer.agents.setup import (
+        agent_config,
+        make_eval_env,
+        reward_config,
+        task_configs,
+        vecnorm_of,
+    )
     from dexdrummer.play import arm_costs
 
     state = load_checkpoint(checkpoint)
@@ -152,14 +158,14 @@ def test_the_twin_delays_its_commands_by_the_latency():
     for latency in (0.0, 0.02):
         robot = _twin(task_cfg, cfg, latency_s=latency, camera=False)
         assert isinstance(robot, Robot)
-        seen = []
-        robot.env.add_extra_hook("before_substep", lambda physics, a, r: seen.append(physics.data.ctrl[:7].copy()))
+        seen = servo[latency] = []
+        robot.env.add_extra_hook("before_substep",
+                                 lambda physics, a, r, seen=seen: seen.append(physics.data.ctrl[:7].copy()))
         start = robot.read_state()
         for _ in range(2):
             robot.send_targets(start.arm_q + 0.05, robot.task.settled.hand_targets)
-        servo[latency] = np.array(seen)
         robot.close()
-    now, late = servo[0.0], servo[0.02]
+    now, late = np.array(servo[0.0]), np.array(servo[0.02])
     # What the servos see 20 ms late is exactly what they see at once, 20 physics steps earlier;
     # before that they still follow the previous (here the starting) command.
     assert np.array_equal(late[20:], now[:-20])
