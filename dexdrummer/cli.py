@@ -118,19 +118,35 @@ def _cmd_config(args: argparse.Namespace) -> int:
     return 0
 
 
-def _task_overrides(overrides: list[str]) -> tuple[list[str], dict[str, str]]:
-    """Splits ``task=NAME``/``task.KEY=V`` (hydra) from this command's own ``key=value`` options."""
-    hydra, own = [], {}
+def _split_own(overrides: list[str], keys: tuple[str, ...]) -> tuple[dict[str, str], list[str]]:
+    """This command's own ``key=value`` options, and the rest."""
+    from dexdrummer.config import ConfigError
+
+    own, rest = {}, []
     for o in overrides:
         key, sep, value = o.partition("=")
         if not sep:
-            from dexdrummer.config import ConfigError
-
             raise ConfigError(f"expected KEY=VALUE, got {o!r}")
-        if key in ("out", "camera", "width", "height", "duration_s", "rate_hz", "grasp_mode", "lift", "press"):
-            own[key] = value
-        else:
-            hydra.append(o)
+        (own.__setitem__(key, value) if key in keys else rest.append(o))
+    return own, rest
+
+
+def _dotlist(overrides: list[str]):
+    """``key=value`` overrides as an OmegaConf config, a grammar error as one line."""
+    from omegaconf import OmegaConf
+
+    from dexdrummer.config import ConfigError
+
+    try:
+        return OmegaConf.from_dotlist(overrides)
+    except Exception as exc:  # omegaconf's grammar errors
+        raise ConfigError(f"bad override: {str(exc).splitlines()[0]}") from None
+
+
+def _task_overrides(overrides: list[str]) -> tuple[list[str], dict[str, str]]:
+    """Splits ``task=NAME``/``task.KEY=V`` (hydra) from this command's own ``key=value`` options."""
+    own, hydra = _split_own(overrides, ("out", "camera", "width", "height", "duration_s", "rate_hz", "grasp_mode",
+                                        "lift", "press"))
     return hydra, own
 
 
@@ -235,52 +251,22 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     from omegaconf import OmegaConf
 
     from dexdrummer.agents.evaluate import run_eval
-    from dexdrummer.config import ConfigError
 
-    own, rest = {}, []
-    for o in args.overrides:
-        key, sep, value = o.partition("=")
-        if not sep:
-            raise ConfigError(f"expected KEY=VALUE, got {o!r}")
-        (own.__setitem__(key, value) if key in ("checkpoint", "out", "video") else rest.append(o))
+    own, rest = _split_own(args.overrides, ("checkpoint", "out", "video"))
     cfg = OmegaConf.create({"checkpoint": own.get("checkpoint"), "out": own.get("out"),
                             "video": own.get("video", "true").lower() in ("1", "true", "yes")})
-    try:
-        on_top = OmegaConf.from_dotlist(rest)
-    except Exception as exc:  # omegaconf's grammar errors
-        raise ConfigError(f"bad override: {str(exc).splitlines()[0]}") from None
-    m = run_eval(cfg, on_top)
+    m = run_eval(cfg, _dotlist(rest))
     print(f"{m['song']}: F1 {m['f1']:.3f} (precision {m['precision']:.3f}, recall {m['recall']:.3f}), stick held "
           f"{m['stick_hold_ratio']:.2f}, tip error {m['stick_tip_trajectory_error_m'] * 1000:.0f} mm -> {m['out']}")
     return 0
 
 
-def _split_own(overrides: list[str], keys: tuple[str, ...]) -> tuple[dict[str, str], list[str]]:
-    """This command's own ``key=value`` options, and the rest."""
-    from dexdrummer.config import ConfigError
-
-    own, rest = {}, []
-    for o in overrides:
-        key, sep, value = o.partition("=")
-        if not sep:
-            raise ConfigError(f"expected KEY=VALUE, got {o!r}")
-        (own.__setitem__(key, value) if key in keys else rest.append(o))
-    return own, rest
-
-
 def _cmd_deploy(args: argparse.Namespace) -> int:
-    from omegaconf import OmegaConf
-
-    from dexdrummer.config import ConfigError
     from dexdrummer.deploy.loop import deploy
 
     own, rest = _split_own(args.overrides, ("checkpoint", "out", "robot", "mode", "latency_ms", "noise_std"))
     twin = [o for o in rest if o.split("=", 1)[0].startswith("deploy.")]
-    try:
-        on_top = OmegaConf.from_dotlist([o for o in rest if o not in twin])
-    except Exception as exc:  # omegaconf's grammar errors
-        raise ConfigError(f"bad override: {str(exc).splitlines()[0]}") from None
-    m = deploy(own, on_top, twin)
+    m = deploy(own, _dotlist([o for o in rest if o not in twin]), twin)
     stop = "completed" if m["completed"] else f"stopped: {m['stop_reason']}"
     print(f"{m['song']} [{m['mode']} loop on {m['robot']}, latency {m['latency_ms']:g} ms, "
           f"noise {m['noise_std']:g} rad]: F1 {m['f1']:.3f} (precision {m['precision']:.3f}, recall {m['recall']:.3f}), {stop}, period max deviation "
@@ -328,12 +314,7 @@ def _cmd_play_all(args: argparse.Namespace) -> int:
     from dexdrummer.config import ConfigError
     from dexdrummer.play_all import play_all
 
-    own, rest = {}, []
-    for o in args.overrides:
-        key, sep, value = o.partition("=")
-        if not sep:
-            raise ConfigError(f"expected KEY=VALUE, got {o!r}")
-        (own.__setitem__(key, value) if key in ("out", "songs", "workers", "video") else rest.append(o))
+    own, rest = _split_own(args.overrides, ("out", "songs", "workers", "video"))
     try:
         workers = int(own.get("workers", 2))
     except ValueError:
