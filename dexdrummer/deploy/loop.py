@@ -276,6 +276,17 @@ def check_joint_limits(arm_q: np.ndarray, lo: np.ndarray, hi: np.ndarray, margin
                        f"[{lo[j]:.3f}, {hi[j]:.3f}] (the Panda's limits less {margin:g} rad)")
 
 
+def _read_checked(robot, lo: np.ndarray, hi: np.ndarray, margin: float, row: dict):
+    """The robot's state, its read time logged in ``row``, the joint limits checked (a ``SafeStop``
+    beyond them); returns the state and the clock after the read."""
+    t0 = time.perf_counter()
+    state = robot.read_state()
+    t1 = time.perf_counter()
+    row["read_ms"] = (t1 - t0) * 1000
+    check_joint_limits(state.arm_q, lo, hi, margin)
+    return state, t1
+
+
 def _paced(n_ticks: int, tick: Callable[[int, dict], None], robot, cfg: LoopConfig, mode: str) -> LoopResult:
     """Runs ``tick`` ``n_ticks`` times at the wall clock's period; the first stop holds the robot."""
     period = cfg.period_s
@@ -328,11 +339,7 @@ def run_closed_loop(policy, meta: Mapping[str, Any], stage: DeployStage, robot, 
     clock0 = robot.read_state().time_s
 
     def tick(k: int, row: dict) -> None:
-        t0 = time.perf_counter()
-        state = robot.read_state()
-        t1 = time.perf_counter()
-        row["read_ms"] = (t1 - t0) * 1000
-        check_joint_limits(state.arm_q, lo, hi, cfg.joint_limit_margin_rad)
+        state, t1 = _read_checked(robot, lo, hi, cfg.joint_limit_margin_rad, row)
         frame = robot.camera_frame()
         t2 = time.perf_counter()
         estimate = tracker.update(frame.rgb, frame.depth, frame.time_s)
@@ -360,11 +367,7 @@ def run_open_loop(targets: Sequence[tuple[np.ndarray, np.ndarray]], robot, cfg: 
     lo, hi = _limits(cfg.joint_limit_margin_rad)
 
     def tick(k: int, row: dict) -> None:
-        t0 = time.perf_counter()
-        state = robot.read_state()
-        t1 = time.perf_counter()
-        row["read_ms"] = (t1 - t0) * 1000
-        check_joint_limits(state.arm_q, lo, hi, cfg.joint_limit_margin_rad)
+        _, t1 = _read_checked(robot, lo, hi, cfg.joint_limit_margin_rad, row)
         arm, hand = targets[k]
         robot.send_targets(arm, hand)
         row["send_ms"] = (time.perf_counter() - t1) * 1000
