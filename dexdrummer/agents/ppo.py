@@ -202,7 +202,8 @@ def train(cfg, out: Path) -> dict:
                            and time.perf_counter() - t_start >= 60 * agent.time_limit_min)
             if frames >= next_eval or frames >= total or out_of_time:
                 last_eval = _evaluate(eval_env, env, actor, out, frames, loggers,
-                                      video=frames >= total or out_of_time)
+                                      video=frames >= total or out_of_time,
+                                      planner_only_f1=last_eval.get("planner_only_f1"))
                 next_eval += agent.eval_every_frames
             if frames >= next_ckpt or frames >= total or out_of_time:
                 save_checkpoint(out, frames, actor, critic, optim, env, cfg)
@@ -224,12 +225,17 @@ def train(cfg, out: Path) -> dict:
     return last_eval
 
 
-def _evaluate(eval_env, train_env, actor, out: Path, frames: int, loggers, video: bool = False) -> dict:
+def _evaluate(eval_env, train_env, actor, out: Path, frames: int, loggers, video: bool = False,
+              planner_only_f1: float | None = None) -> dict:
     """A deterministic evaluation, written to ``eval/step_N.json``; with ``video`` (the run's last
-    one) also ``eval/step_N.mp4``, logged to wandb when that is the logger and moviepy is there."""
+    one) also ``eval/step_N.mp4``, logged to wandb when that is the logger and moviepy is there.
+    The planner-only episode is played only when ``planner_only_f1`` is not given: the evaluation
+    stage is deterministic and a zero action ignores the policy, so it scores the same every time."""
     vecnorm_of(eval_env).load_state_dict(vecnorm_of(train_env).state_dict())
     images = [] if video else None
-    metrics = evaluate(eval_env, actor, frames=images)
+    metrics = evaluate(eval_env, actor, baseline=planner_only_f1 is None, frames=images)
+    if planner_only_f1 is not None:
+        metrics["planner_only_f1"] = planner_only_f1
     (out / "eval").mkdir(exist_ok=True)
     (out / "eval" / f"step_{frames}.json").write_text(json.dumps({"frames": frames, **metrics}, indent=2))
     if images:
