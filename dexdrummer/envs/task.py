@@ -29,7 +29,7 @@ from dexdrummer.kit import PIECE_INDEX, PIECES, get_mapping, load_kit_layout
 from dexdrummer.music.library import resolve_song
 from dexdrummer.music.score import Hit, Score
 from dexdrummer.planning.hands import assign_hands, assign_one_hand
-from dexdrummer.planning.primitives import Surface, stick_plan
+from dexdrummer.planning.primitives import kit_surfaces, stick_plan
 from dexdrummer.planning.types import StickPlan
 
 log = logging.getLogger(__name__)
@@ -68,6 +68,11 @@ class SongTask(composer.Task):
         self.layout = load_kit_layout(cfg.kit)
         self.score, self.dropped_hits = build_score(cfg, self.layout.piece_names)
         self.episode_s = self.score.end_s + cfg.tail_s
+        # The score as arrays, fixed for the task's life: the hit reward's matching and the
+        # schedule observations read them at every step.
+        self._target_t = self.score.times
+        self._target_p = self.score.piece_indices
+        self._onehot_at = self._chord_one_hots()
         self.n_steps = int(np.ceil(self.episode_s / cfg.control_timestep))
         self.grasp_spec = grasp_lib.load_grasp(cfg.grasp)
 
@@ -406,10 +411,6 @@ class SongTask(composer.Task):
         self._lit_until = {p: -1.0 for p in self._light_geom}
         self._hits.reset()
         self._matched = np.zeros(len(self.score), dtype=bool)
-        self._target_t = self.score.times
-        self._target_p = self.score.piece_indices
-        if not hasattr(self, "_onehot_at"):
-            self._onehot_at = self._chord_one_hots()
         self._step_hits: list = []
         self._correct_this_step = 0
         self._step = 0
@@ -443,7 +444,7 @@ class SongTask(composer.Task):
             log.warning("%d hits no hand can play are left out of the plan: %s", self.hands_of_hits.n_dropped,
                         self.hands_of_hits.dropped_by_piece)
         bases = np.array([[0.0, (-1 if h == 0 else 1) * self.cfg.arm_spacing / 2] for h in range(self.n_hands)])
-        surfaces = [Surface(p.position, p.normal, p.radius) for p in self.layout.pieces.values()]
+        surfaces = kit_surfaces(self.layout)
         return stick_plan(self.score, self.hands_of_hits.hand_of_hit, points, tips, bases,
                           self.n_steps + self.cfg.lookahead + 1, self.cfg.control_timestep, self.cfg.primitives,
                           surfaces=surfaces)
@@ -676,8 +677,7 @@ class SongTask(composer.Task):
         """
         if self.plan is None:
             raise RuntimeError("the stick plan is made at the first episode: reset the environment first")
-        times = self.score.times if not hasattr(self, "_target_t") else self._target_t
-        onehot = self._onehot_at if hasattr(self, "_onehot_at") else self._chord_one_hots()
+        times, onehot = self._target_t, self._onehot_at
         tip_ref, tail_ref = self.plan.window(step - 1, 1)
         k = int(np.searchsorted(times, t, side="right"))  # the next target hit
         none = np.zeros(len(PIECES))
