@@ -76,7 +76,7 @@ def run_one(cfg) -> dict:
 
 def _planner_only(cfg, out: Path) -> dict:
     """The planner alone: `play`, written as an evaluation at frame 0 so the report reads it too."""
-    from omegaconf import OmegaConf, open_dict
+    from omegaconf import open_dict
 
     from dexdrummer.play import play
 
@@ -85,7 +85,6 @@ def _planner_only(cfg, out: Path) -> dict:
     metrics = play(cfg)
     (out / "eval").mkdir(exist_ok=True)
     (out / "eval" / "step_0.json").write_text(json.dumps({"frames": 0, **metrics}, indent=2))
-    (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
     return metrics
 
 

@@ -19,7 +19,7 @@ def run(overrides: list[str]) -> dict:
     from dexdrummer.config import compose
     from dexdrummer.envs.torchrl_env import make_env, task_config_from
     from dexdrummer.planning.hands import assign_hands
-    from dexdrummer.planning.primitives import Surface, stick_plan
+    from dexdrummer.planning.primitives import kit_surfaces, stick_plan
     from dexdrummer.play import arm_costs, arm_plan_for
 
     torch.set_num_threads(1)
@@ -36,7 +36,7 @@ def run(overrides: list[str]) -> dict:
         hands = assign_hands(task.score, points, (tuple(tips[0]), tuple(tips[1])))
         t1 = time.perf_counter()
         bases = np.array([[0.0, -task.cfg.arm_spacing / 2], [0.0, task.cfg.arm_spacing / 2]])
-        surfaces = [Surface(p.position, p.normal, p.radius) for p in layout.pieces.values()]
+        surfaces = kit_surfaces(layout)
         stick_plan(task.score, hands.hand_of_hit, points, tips, bases, task.plan.n_steps, task.cfg.control_timestep,
                    task.cfg.primitives, surfaces)
         t2 = time.perf_counter()

@@ -62,6 +62,11 @@ class Surface:
     radius: float
 
 
+def kit_surfaces(layout) -> list[Surface]:
+    """The playing surfaces of a ``KitLayout``."""
+    return [Surface(p.position, p.normal, p.radius) for p in layout.pieces.values()]
+
+
 def clearance_lift(a: np.ndarray, b: np.ndarray, surfaces: Sequence[Surface], clearance: float,
                    margin: float = 0.02, endpoint_zone: float = 0.05, samples: int = 64) -> float:
     """The least lift of the half-sine bump from ``a`` to ``b`` that keeps the tip ``clearance``

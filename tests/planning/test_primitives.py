@@ -6,7 +6,7 @@ import pytest
 from dexdrummer.kit import load_kit_layout
 from dexdrummer.music import Score, get_song
 from dexdrummer.planning.hands import assign_hands
-from dexdrummer.planning.primitives import STICK_TIP_TO_TAIL, PrimitiveParams, Surface, clearance_lift, stick_plan
+from dexdrummer.planning.primitives import STICK_TIP_TO_TAIL, PrimitiveParams, clearance_lift, kit_surfaces, stick_plan
 
 LAYOUT = load_kit_layout("full")
 POINTS = {p: LAYOUT.pieces[p].strike_point for p in LAYOUT.piece_names}
@@ -57,7 +57,7 @@ def test_the_tail_keeps_the_stick_length_and_a_natural_pitch():
 def test_a_move_to_the_cymbal_lifts_over_its_rim_not_through_it():
     layout = load_kit_layout("pad_cymbal")
     points = {p: layout.pieces[p].strike_point for p in layout.piece_names}
-    surfaces = [Surface(p.position, p.normal, p.radius) for p in layout.pieces.values()]
+    surfaces = kit_surfaces(layout)
     score = Score.from_arrays([1.0, 1.6], ["snare", "hihat"])  # pad, then the cymbal
     start = np.array([points["snare"]]) + [0.0, 0.0, 0.1]
     args = (score, np.array([0, 0]), points, start, BASES[:1], 60, DT)
@@ -80,5 +80,5 @@ def test_a_move_to_the_cymbal_lifts_over_its_rim_not_through_it():
 def test_clearance_adds_nothing_where_no_surface_is_in_the_way():
     snare = LAYOUT.pieces["snare"]
     above = np.asarray(snare.strike_point) + [0.0, 0.0, 0.05]
-    surfaces = [Surface(p.position, p.normal, p.radius) for p in LAYOUT.pieces.values()]
+    surfaces = kit_surfaces(LAYOUT)
     assert clearance_lift(above, np.asarray(snare.strike_point), surfaces, 0.03) == 0.0
