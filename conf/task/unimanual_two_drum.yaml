@@ -17,7 +17,8 @@ pd_interpolate: true
 physics_timestep: 0.001    # 1 ms: what the grasp needs (shared/reference/grasp_probe.md)
 hit_window_s: 0.05
 strike_press: 0.04         # the plan drives the stick bead this far below a drum head at a strike ...
-cymbal_strike_press: 0.035 # ... and below a cymbal (deeper shook the stick loose on the ride)
+cymbal_strike_press: 0.035 # ... and below a cymbal (deeper shook the stick loose on the ride) ...
+piece_strike_press: {}     # ... and per piece, over both
 debounce_s: 0.03
 grasp: matched
 grasp_mode: reactive       # reactive: the policy drives the fingers; fixed: frozen at the grasp

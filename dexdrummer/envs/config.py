@@ -45,6 +45,7 @@ class TaskConfig:
     hit_window_s: float = 0.05
     strike_press: float = 0.04  # the plan drives the bead this far below a drum head at a strike ...
     cymbal_strike_press: float | None = 0.035  # ... and below a cymbal (None: strike_press)
+    piece_strike_press: Mapping[str, float] = field(default_factory=dict)  # per piece, over both
     debounce_s: float = 0.03
     grasp: str = "matched"
     grasp_mode: str = "reactive"  # or "fixed": finger targets frozen at the settled grasp
@@ -75,6 +76,11 @@ class TaskConfig:
             pd_steps = 1.0 / (self.pd_hz * self.physics_timestep)
             if abs(pd_steps - round(pd_steps)) > 1e-6 or round(ratio) % round(pd_steps):
                 problems.append("a PD update must be a whole number of physics steps within a control step")
+        from dexdrummer.kit import PIECES
+
+        unknown_pieces = sorted(set(self.piece_strike_press) - set(PIECES))
+        if unknown_pieces:
+            problems.append(f"piece_strike_press: unknown pieces {unknown_pieces} (pieces: {', '.join(PIECES)})")
         if problems:
             raise ConfigError("task: " + "; ".join(problems))
 

@@ -431,6 +431,7 @@ class SongTask(composer.Task):
             press = self.cfg.strike_press
             if self.layout.pieces[piece].kind == "cymbal" and self.cfg.cymbal_strike_press is not None:
                 press = self.cfg.cymbal_strike_press
+            press = self.cfg.piece_strike_press.get(piece, press)
             return drumstick.BEAD_RADIUS - press
 
         points = {p: tuple(np.asarray(self.layout.pieces[p].strike_point) + aim(p) * np.asarray(self.layout.pieces[p].normal))
