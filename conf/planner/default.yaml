@@ -18,3 +18,5 @@ arm:
                         # stick's free roll; much less left IPOPT ~500 iterations on an ill-posed problem)
   velocity_margin: 0.9  # the fraction of the Panda's joint velocity limits a plan may use
   max_iter: 1000
+  tolerance: 1.0e-6     # IPOPT's optimality tolerance ...
+  acceptable_tolerance: 1.0e-4  # ... and the looser one it may stop at after three iterations within it
