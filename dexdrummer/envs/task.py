@@ -43,6 +43,7 @@ READY_Q = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.785])
 # Hand links whose contact with the stick is sensed: thumb tip, index middle and tip, then the tips of
 # the middle, ring and little fingers (SongTask._fingers maps them onto the five fingers).
 GRIP_LINKS = ("1_4", "2_3", "2_4", "3_4", "4_4", "5_4")
+_FINGER_LINK_A, _FINGER_LINK_B = [0, 1, 3, 4, 5], [0, 2, 3, 4, 5]  # GRIP_LINKS columns per finger
 
 
 def build_score(cfg: TaskConfig, piece_names: tuple[str, ...]) -> tuple[Score, dict[str, int]]:
@@ -328,21 +329,20 @@ class SongTask(composer.Task):
         self._relocked_bias = m.actuator_biasprm[:, :3].copy()
         return settled
 
+    def _in_palm(self, d, points: np.ndarray) -> np.ndarray:
+        """(n_hands, 3): world points, one per hand, in each palm's frame."""
+        P, R = d.xpos[self._palm_body], d.xmat[self._palm_body].reshape(-1, 3, 3)
+        return np.einsum("hji,hj->hi", R, points - P)
+
     def _stick_in_palm(self, d) -> np.ndarray:
         """(n_hands, 6): fulcrum position and stick direction in each palm frame."""
-        out = np.zeros((self.n_hands, 6))
-        for h in range(self.n_hands):
-            P, R = d.xpos[self._palm_body[h]], d.xmat[self._palm_body[h]].reshape(3, 3)
-            out[h, :3] = R.T @ (d.site_xpos[self._fulcrum_site[h]] - P)
-            out[h, 3:] = R.T @ d.xmat[self._stick_body[h]].reshape(3, 3)[:, 0]
-        return out
+        R = d.xmat[self._palm_body].reshape(-1, 3, 3)
+        axis = d.xmat[self._stick_body].reshape(-1, 3, 3)[:, :, 0]
+        return np.concatenate([self._in_palm(d, d.site_xpos[self._fulcrum_site]),
+                               np.einsum("hji,hj->hi", R, axis)], axis=1)
 
     def _tip_in_palm(self, d) -> np.ndarray:
-        out = np.zeros((self.n_hands, 3))
-        for h in range(self.n_hands):
-            P, R = d.xpos[self._palm_body[h]], d.xmat[self._palm_body[h]].reshape(3, 3)
-            out[h] = R.T @ (d.site_xpos[self._tip_site[h]] - P)
-        return out
+        return self._in_palm(d, d.site_xpos[self._tip_site])
 
     @property
     def settled(self) -> grasp_lib.SettledGrasp:
@@ -409,6 +409,7 @@ class SongTask(composer.Task):
         for piece, g in self._light_geom.items():
             m.geom_rgba[g] = self.kit.base_rgba(piece)
         self._lit_until = {p: -1.0 for p in self._light_geom}
+        self._lit_pieces: set[str] = set()
         self._hits.reset()
         self._matched = np.zeros(len(self.score), dtype=bool)
         self._step_hits: list = []
@@ -482,27 +483,25 @@ class SongTask(composer.Task):
 
     def before_step(self, physics, action, random_state):
         a = np.clip(np.asarray(action, dtype=np.float64).reshape(self.n_hands, -1), -1.0, 1.0)
-        target = physics.data.ctrl.copy()
-        lo, hi = self._arm_range[..., 0], self._arm_range[..., 1]
-        target_arm = lo + (a[:, :7] + 1) * 0.5 * (hi - lo)
-        for h in range(self.n_hands):
-            target[self._arm_act[h]] = target_arm[h]
-            if self.cfg.grasp_mode == "reactive":
-                hlo, hhi = self._hand_range[h, :, 0], self._hand_range[h, :, 1]
-                target[self._hand_act[h]] = hlo + (a[h, 7:] + 1) * 0.5 * (hhi - hlo)
-            else:
-                target[self._hand_act[h]] = self._settled.hand_targets[h]
         self._cmd_prev = physics.data.ctrl.copy()
+        target = self._cmd_prev.copy()
+        lo, hi = self._arm_range[..., 0], self._arm_range[..., 1]
+        target[self._arm_act] = lo + (a[:, :7] + 1) * 0.5 * (hi - lo)
+        if self.cfg.grasp_mode == "reactive":
+            hlo, hhi = self._hand_range[..., 0], self._hand_range[..., 1]
+            target[self._hand_act] = hlo + (a[:, 7:] + 1) * 0.5 * (hhi - hlo)
+        else:
+            target[self._hand_act] = self._settled.hand_targets
         self._cmd_next = target
         self._substep = 0
         self._grip_count[:] = 0.0
         self._step_hits = []
         self._correct_this_step = 0
-        t = physics.data.time
-        for piece, until in self._lit_until.items():
-            if 0 <= until < t:
+        if self._lit_pieces:  # hits light their piece for LIGHT_S
+            t = physics.data.time
+            for piece in [p for p in self._lit_pieces if self._lit_until[p] < t]:
                 physics.model.geom_rgba[self._light_geom[piece]] = self.kit.base_rgba(piece)
-                self._lit_until[piece] = -1.0
+                self._lit_pieces.discard(piece)
 
     def before_substep(self, physics, action, random_state):
         # The 20 Hz command reaches the servos through 100 Hz PD updates, interpolated or held.
@@ -528,6 +527,7 @@ class SongTask(composer.Task):
             if g is not None:
                 physics.model.geom_rgba[g] = HIT_RGBA
                 self._lit_until[hit.piece] = hit.time_s + LIGHT_S
+                self._lit_pieces.add(hit.piece)
 
     def _match(self, hit) -> int:
         """Online one-to-one matching against the score, for the drum-hit reward."""
@@ -569,19 +569,21 @@ class SongTask(composer.Task):
         self.before_step(physics, action, random_state)
         pd = self.cfg.pd_substeps
         n_pd = self.cfg.n_substeps // pd
-        hits = self._hits
+        hits, step = self._hits, mujoco.mj_step
         sensordata, grip, count = d.sensordata, self._grip_slice, self._grip_count
-        # The hit sensors' addresses, read as scalars below: cheaper than the detector's slice test.
-        first, last = hits.sensor_slice.start, hits.sensor_slice.stop - 1
+        # The hit sensors (one per stick), read through a memoryview as Python floats: the
+        # cheapest test there is, and it runs after every physics step.
+        found = memoryview(sensordata)[hits.sensor_slice]
+        last = len(found) - 1  # one or two sticks
+        cmd_prev, cmd_delta = self._cmd_prev, self._cmd_next - self._cmd_prev
         for k in range(1, n_pd + 1):
-            frac = k / n_pd if self.cfg.pd_interpolate else 1.0
-            d.ctrl[:] = self._cmd_prev + frac * (self._cmd_next - self._cmd_prev)
+            d.ctrl[:] = cmd_prev + (k / n_pd if self.cfg.pd_interpolate else 1.0) * cmd_delta
             # Thumb and index contact, sampled at every PD update (10 ms): cheaper than every step.
             np.maximum(count, sensordata[grip], out=count)
             for _ in range(pd):
-                mujoco.mj_step(m, d)
+                step(m, d)
                 # The hot path: nothing touches a surface now and nothing did a step ago.
-                if hits.touching_any or sensordata[first] or sensordata[last]:
+                if hits.touching_any or found[0] or found[last]:
                     new = hits.update(m, d)
                     if new:
                         self._on_hits(physics, new)
@@ -599,8 +601,9 @@ class SongTask(composer.Task):
 
     def fulcrum_drift(self, physics) -> np.ndarray:
         """(n_hands,) distance of each fulcrum from where it settled, in the palm frame."""
-        rel = self._stick_in_palm(physics.data)
-        return np.linalg.norm(rel[:, :3] - self._settled.fulcrum_in_palm, axis=1)
+        d = physics.data
+        return np.linalg.norm(self._in_palm(d, d.site_xpos[self._fulcrum_site]) - self._settled.fulcrum_in_palm,
+                              axis=1)
 
     def finger_contacts(self, physics) -> np.ndarray:
         """(n_hands, 5) bool: which fingers (thumb..little) touch their stick now."""
@@ -609,7 +612,7 @@ class SongTask(composer.Task):
     def _fingers(self, link_touch: np.ndarray) -> np.ndarray:
         """Per-link contact flags (GRIP_LINKS order, all hands) to (n_hands, 5) per finger."""
         t = link_touch.reshape(self.n_hands, len(GRIP_LINKS))
-        return np.stack([t[:, 0], t[:, 1] | t[:, 2], t[:, 3], t[:, 4], t[:, 5]], axis=1)
+        return t[:, _FINGER_LINK_A] | t[:, _FINGER_LINK_B]  # the index finger has two links
 
     def stick_held(self, physics) -> np.ndarray:
         """(n_hands,) bool: whether each stick was held over the last control step."""
@@ -649,6 +652,7 @@ class SongTask(composer.Task):
         def time_to_next_hit(physics):
             return self._time_to_next
 
+        self._observation_fns = {}
         obs = {}
         for name, fn in (("arm_qpos", arm_qpos), ("hand_qpos", hand_qpos), ("stick_head_pos", stick_head_pos),
                          ("stick_tail_pos", stick_tail_pos), ("plan_stick_head", plan_stick_head),
@@ -658,7 +662,18 @@ class SongTask(composer.Task):
             ob = observable.Generic(fn)
             ob.enabled = True
             obs[name] = ob
+            self._observation_fns[name] = fn
         return obs
+
+    @property
+    def observation_names(self) -> tuple[str, ...]:
+        """The Table II observations' names, in the order of ``observation_parts``."""
+        return tuple(self._observation_fns)
+
+    def observation_parts(self, physics) -> list[np.ndarray]:
+        """The Table II observations now, each flat, in ``observation_names`` order: what the
+        composer observables return, without building their callables at every step."""
+        return [fn(physics) for fn in self._observation_fns.values()]
 
     def observation_dims(self) -> dict[str, int]:
         n, L = self.n_hands, self.cfg.lookahead
@@ -710,7 +725,7 @@ class SongTask(composer.Task):
     # Privileged info for the rewards -------------------------------------------------------------
 
     def info(self, physics) -> dict[str, np.ndarray]:
-        d = physics.data
+        d = physics.data  # (indexing with id arrays copies: the arrays below are the caller's)
         touch, held = self._touch, self._held
         tip_ref, tail_ref = self._plan_ref
         k_max = 2 * self.n_hands
@@ -719,14 +734,14 @@ class SongTask(composer.Task):
             step_hits[i] = (hit.time_s, PIECE_INDEX[hit.piece], hit.hand, hit.velocity)
         return {
             "fingertip_contacts": touch.sum(axis=1).astype(np.int64),
-            "thumb_tip_pos": d.site_xpos[self._thumb_site].copy(),
-            "index_tip_pos": d.site_xpos[self._index_site].copy(),
-            "fulcrum_pos": d.site_xpos[self._fulcrum_site].copy(),
-            "arm_qfrc": d.actuator_force[self._arm_act].copy(),
-            "arm_qvel": d.qvel[self._arm_joint_dadr].copy(),
+            "thumb_tip_pos": d.site_xpos[self._thumb_site],
+            "index_tip_pos": d.site_xpos[self._index_site],
+            "fulcrum_pos": d.site_xpos[self._fulcrum_site],
+            "arm_qfrc": d.actuator_force[self._arm_act],
+            "arm_qvel": d.qvel[self._arm_joint_dadr],
             "stick_grasped": held,
-            "stick_tip_pos": d.site_xpos[self._tip_site].copy(),
-            "stick_tail_pos": d.site_xpos[self._tail_site].copy(),
+            "stick_tip_pos": d.site_xpos[self._tip_site],
+            "stick_tail_pos": d.site_xpos[self._tail_site],
             "stick_tip_ref": tip_ref.copy(),
             "stick_tail_ref": tail_ref.copy(),
             "correct_hits": np.array([self._correct_this_step], dtype=np.int64),

@@ -47,11 +47,14 @@ class DrumEnv(EnvBase):
             else:
                 info[name] = Unbounded(shape=shape, dtype=_TORCH_DTYPE[dtype], device=device)
         obs["info"] = Composite(info, device=device)
-        self._obs_sizes = [dims[k] for k in OBSERVATION_KEYS]
+        if self.task.observation_names != OBSERVATION_KEYS:
+            raise RuntimeError(f"the task's observations {self.task.observation_names} are not {OBSERVATION_KEYS}")
         self._info_shapes = self.task.info_shapes()
         self._info_float_keys = [k for k, (_, t) in self._info_shapes.items() if t is np.float32]
         self._info_other_keys = [k for k, (_, t) in self._info_shapes.items() if t is not np.float32]
-        self._info_float_sizes = [int(np.prod(self._info_shapes[k][0])) for k in self._info_float_keys]
+        # Observations and float infos share one buffer per step, split into views.
+        self._float_sizes = [dims[k] for k in OBSERVATION_KEYS] + [
+            int(np.prod(self._info_shapes[k][0])) for k in self._info_float_keys]
         self.observation_spec = Composite(obs, device=device)
         self.action_spec = Bounded(-1.0, 1.0, shape=(self.task.action_dim,), dtype=torch.float32, device=device)
         self.reward_spec = Unbounded(shape=(1,), dtype=torch.float32, device=device)
@@ -72,25 +75,27 @@ class DrumEnv(EnvBase):
     def physics(self):
         return self._env.physics
 
-    def _observation(self, observation: Mapping[str, np.ndarray]) -> dict[str, torch.Tensor]:
-        # One float32 buffer per step, split into views: far cheaper than a tensor per key.
-        flat = torch.from_numpy(np.concatenate([np.ravel(observation[k]) for k in OBSERVATION_KEYS])
-                                .astype(np.float32))
-        out = dict(zip(OBSERVATION_KEYS, torch.split(flat, self._obs_sizes)))
-        info = self.task.info(self._env.physics)
-        floats = torch.from_numpy(np.concatenate([np.ravel(info[k]) for k in self._info_float_keys])
-                                  .astype(np.float32))
-        out["info"] = {k: v.view(self._info_shapes[k][0]) for k, v in
-                       zip(self._info_float_keys, torch.split(floats, self._info_float_sizes))}
+    def _observation(self) -> dict[str, torch.Tensor]:
+        """The observations and ``"info"`` now, as tensors."""
+        # One float32 buffer per step (a new one: the last step's tensordict may still be held),
+        # split into views: far cheaper than a tensor per key.
+        physics = self._env.physics
+        info = self.task.info(physics)
+        floats = np.concatenate([*self.task.observation_parts(physics),
+                                 *(np.ravel(info[k]) for k in self._info_float_keys)], dtype=np.float32)
+        views = torch.from_numpy(floats).split(self._float_sizes)
+        n = len(OBSERVATION_KEYS)
+        out = dict(zip(OBSERVATION_KEYS, views[:n]))
+        out["info"] = {k: v.view(self._info_shapes[k][0]) for k, v in zip(self._info_float_keys, views[n:])}
         for k in self._info_other_keys:
             out["info"][k] = torch.from_numpy(np.asarray(info[k], dtype=self._info_shapes[k][1])
                                               .reshape(self._info_shapes[k][0]))
         return out
 
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs: Any) -> TensorDictBase:
-        ts = self._env.reset()
+        self._env.reset()
         false = torch.zeros(1, dtype=torch.bool)
-        return TensorDict({**self._observation(ts.observation), "done": false, "terminated": false.clone(),
+        return TensorDict({**self._observation(), "done": false, "terminated": false.clone(),
                            "truncated": false.clone(),
                            CONTACT_SWITCH_KEY: torch.tensor([self.task.stick_kit_contact])},
                           batch_size=self.batch_size, device=self.device)
@@ -106,7 +111,7 @@ class DrumEnv(EnvBase):
         done = self.task.control_step(physics, action, self._env.random_state)
         terminated = bool(done and self.task.should_terminate_episode(physics))
         truncated = bool(done and not terminated)
-        return TensorDict({**self._observation(self.task.observation(physics)),
+        return TensorDict({**self._observation(),
                            "reward": torch.zeros(1, dtype=torch.float32),
                            "done": torch.tensor([done]), "terminated": torch.tensor([terminated]),
                            "truncated": torch.tensor([truncated]),

@@ -36,7 +36,10 @@ class StickPlan:
 
     def window(self, step: int, lookahead: int) -> tuple[np.ndarray, np.ndarray]:
         """Tip and tail for steps ``step+1 .. step+lookahead`` (the last step repeats past the end)."""
-        idx = np.clip(np.arange(step + 1, step + 1 + lookahead), 0, self.n_steps - 1)
+        start = step + 1
+        if 0 <= start and start + lookahead <= self.n_steps:  # the common case: a slice (copied, as below)
+            return self.tip[:, start:start + lookahead].copy(), self.tail[:, start:start + lookahead].copy()
+        idx = np.clip(np.arange(start, start + lookahead), 0, self.n_steps - 1)
         return self.tip[:, idx], self.tail[:, idx]
 
 
