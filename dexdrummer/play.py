@@ -99,13 +99,14 @@ def perform(env, act, video: bool = False, progress: bool = True) -> dict:
     base = env.base_env if hasattr(env, "base_env") else env
     task = base.task
     td = env.reset()
-    tips, energy, held, frames, terms = [], [], [], [], {}
+    tips, energy, held, speed, frames, terms = [], [], [], [], [], {}
     for k in tqdm(range(1, task.n_steps + 1), desc="playing", unit="step", disable=not progress, leave=False):
         td = env.step(act(td, k))["next"]
         info = td["info"]
         tips.append(np.linalg.norm(info["stick_tip_pos"].numpy() - info["stick_tip_ref"].numpy(), axis=-1))
         energy.append(float(info["arm_qfrc"].norm() + info["arm_qvel"].norm()))
         held.append(info["stick_grasped"].numpy().copy())
+        speed.append(float(info["arm_speed_ratio"].max()))
         if "reward_terms" in td.keys():
             for name, value in td["reward_terms"].items():
                 terms[name] = terms.get(name, 0.0) + float(value)
@@ -113,8 +114,8 @@ def perform(env, act, video: bool = False, progress: bool = True) -> dict:
             frames.append(base.physics.render(*VIDEO_SIZE, camera_id=VIDEO_CAMERA))
         if td["done"].item():
             break
-    return {"tip_error": np.array(tips), "energy": np.array(energy), "held": np.array(held), "frames": frames,
-            "reward_terms": terms}
+    return {"tip_error": np.array(tips), "energy": np.array(energy), "held": np.array(held),
+            "arm_speed_ratio": np.array(speed), "frames": frames, "reward_terms": terms}
 
 
 def performance_metrics(task, record: dict) -> tuple[dict, object]:
@@ -123,10 +124,14 @@ def performance_metrics(task, record: dict) -> tuple[dict, object]:
 
     match = match_hits(task.score, task.played_score(), task.cfg.hit_window_s)
     mean = lambda key: float(record[key].mean()) if len(record[key]) else 0.0  # noqa: E731
+    mean_over = lambda key, limit: float((record[key] > limit).mean()) if len(record[key]) else 0.0  # noqa: E731
     return {
         "song": task.score.name, "task": task.cfg.name, "n_hands": task.n_hands, **match.to_dict(),
         "stick_hold_ratio": mean("held"), "stick_tip_trajectory_error_m": mean("tip_error"),
         "arm_energy": mean("energy"), "n_matched": len(match.matches),
+        # the arms' peak joint speed over the Panda's velocity limits, and the share of control steps above 1
+        "max_arm_speed_ratio": float(record["arm_speed_ratio"].max()) if len(record["arm_speed_ratio"]) else 0.0,
+        "arm_speed_over_limit": mean_over("arm_speed_ratio", 1.0),
         "reward_terms_sum": record["reward_terms"],  # each term, unweighted, summed over the performance
     }, match
 

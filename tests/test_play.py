@@ -21,7 +21,7 @@ def test_play_writes_metrics_midi_timeline_video_and_config(tmp_path, capsys):
         assert (out / name).is_file() and (out / name).stat().st_size > 0, name
     m = json.loads((out / "metrics.json").read_text())
     for key in ("precision", "recall", "f1", "per_piece", "mean_abs_timing_error_s", "stick_hold_ratio",
-                "stick_tip_trajectory_error_m", "arm_energy"):
+                "stick_tip_trajectory_error_m", "arm_energy", "max_arm_speed_ratio", "arm_speed_over_limit"):
         assert key in m
     assert m["n_reference"] == 4 and 0.0 <= m["f1"] <= 1.0 and m["stick_hold_ratio"] == 1.0
     assert m["arm_energy"] > 0 and m["stick_tip_trajectory_error_m"] < 0.05

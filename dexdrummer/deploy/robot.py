@@ -245,7 +245,7 @@ class SimTwinRobot:
         self.holding = False
         self.finished = False  # the world's episode (the song and its tail) is over
         self.steps = 0
-        self.record = {"tip_error": [], "energy": [], "held": []}
+        self.record = {"tip_error": [], "energy": [], "held": [], "arm_speed_ratio": []}
         self._camera_name = deploy_cfg["camera"]["name"]
         self._width, self._height = int(deploy_cfg["width"]), int(deploy_cfg["height"])
         self.camera = camera_model_from_mujoco(physics, self._camera_name, self._width, self._height)
@@ -310,6 +310,7 @@ class SimTwinRobot:
         r["tip_error"].append(np.linalg.norm(info["stick_tip_pos"] - info["stick_tip_ref"], axis=-1))
         r["energy"].append(float(np.linalg.norm(info["arm_qfrc"]) + np.linalg.norm(info["arm_qvel"])))
         r["held"].append(np.asarray(info["stick_grasped"]).copy())
+        r["arm_speed_ratio"].append(float(np.max(info["arm_speed_ratio"])))
 
     def _ctrl_targets(self):
         ctrl = self.physics.data.ctrl
@@ -374,7 +375,7 @@ class SimTwinRobot:
         """What ``dexdrummer.play.performance_metrics`` scores, as ``perform`` records it."""
         r = self.record
         return {"tip_error": np.array(r["tip_error"]), "energy": np.array(r["energy"]), "held": np.array(r["held"]),
-                "frames": [], "reward_terms": {}}
+                "arm_speed_ratio": np.array(r["arm_speed_ratio"]), "frames": [], "reward_terms": {}}
 
     @property
     def dropped(self) -> bool:

@@ -198,6 +198,10 @@ class SongTask(composer.Task):
         assert np.all(np.diff(grip_adr.reshape(-1)) == 1)
         self._grip_slice = slice(int(grip_adr.min()), int(grip_adr.max()) + 1)
         self._grip_count = np.zeros(grip_adr.size)
+        # The arms' joint speeds over the Panda's limits, the peak of each step's PD samples: MuJoCo
+        # has no joint velocity limit, so the stage measures what a real Panda would refuse.
+        self._inv_speed_limit = 1.0 / panda.DQ_MAX
+        self._speed_peak = np.zeros((self.n_hands, 7))
         any_adr = [int(m.sensor_adr[physics.bind(sen).element_id]) for sen in self._any_hit_sensors]
         self._hits = HitDetector(m.ptr, self._stick_geoms, self._stick_body, self._surface_geom, any_adr,
                                  self.cfg.debounce_s)
@@ -420,6 +424,7 @@ class SongTask(composer.Task):
         self._cmd_next = d.ctrl.copy()
         self.dropped = np.zeros(self.n_hands, dtype=bool)
         self._grip_count[:] = 0.0
+        self._speed_peak[:] = 0.0
         mujoco.mj_forward(m.ptr, d.ptr)  # contacts of the restored state, for the grasp state
         self._update_grasp_state(physics)
         self._update_score_state(0.0)
@@ -495,6 +500,7 @@ class SongTask(composer.Task):
         self._cmd_next = target
         self._substep = 0
         self._grip_count[:] = 0.0
+        self._speed_peak[:] = 0.0
         self._step_hits = []
         self._correct_this_step = 0
         if self._lit_pieces:  # hits light their piece for LIGHT_S
@@ -515,6 +521,7 @@ class SongTask(composer.Task):
 
     def after_substep(self, physics, random_state):
         np.maximum(self._grip_count, physics.data.sensordata[self._grip_slice], out=self._grip_count)
+        self._sample_arm_speed(physics.data)
         new = self._hits.update(physics.model.ptr, physics.data.ptr)
         if new:
             self._on_hits(physics, new)
@@ -542,9 +549,14 @@ class SongTask(composer.Task):
 
     def after_step(self, physics, random_state):
         self._step += 1
+        self._sample_arm_speed(physics.data)
         self._update_grasp_state(physics)
         self._update_score_state(physics.data.time)
         self.dropped |= self._drift > self.cfg.drop_radius
+
+    def _sample_arm_speed(self, d) -> None:
+        np.maximum(self._speed_peak, np.abs(d.qvel[self._arm_joint_dadr]) * self._inv_speed_limit,
+                   out=self._speed_peak)
 
     def _update_grasp_state(self, physics) -> None:
         """Finger contacts, fulcrum drift and "held", computed once per control step.
@@ -578,8 +590,10 @@ class SongTask(composer.Task):
         cmd_prev, cmd_delta = self._cmd_prev, self._cmd_next - self._cmd_prev
         for k in range(1, n_pd + 1):
             d.ctrl[:] = cmd_prev + (k / n_pd if self.cfg.pd_interpolate else 1.0) * cmd_delta
-            # Thumb and index contact, sampled at every PD update (10 ms): cheaper than every step.
+            # Thumb and index contact and the arms' speed, sampled at every PD update (10 ms):
+            # cheaper than every step.
             np.maximum(count, sensordata[grip], out=count)
+            self._sample_arm_speed(d)
             for _ in range(pd):
                 step(m, d)
                 # The hot path: nothing touches a surface now and nothing did a step ago.
@@ -739,6 +753,7 @@ class SongTask(composer.Task):
             "fulcrum_pos": d.site_xpos[self._fulcrum_site],
             "arm_qfrc": d.actuator_force[self._arm_act],
             "arm_qvel": d.qvel[self._arm_joint_dadr],
+            "arm_speed_ratio": self._speed_peak.max(axis=1),
             "stick_grasped": held,
             "stick_tip_pos": d.site_xpos[self._tip_site],
             "stick_tail_pos": d.site_xpos[self._tail_site],
@@ -756,6 +771,7 @@ class SongTask(composer.Task):
         f, i, b = np.float32, np.int64, bool
         return {"fingertip_contacts": ((n,), i), "thumb_tip_pos": ((n, 3), f), "index_tip_pos": ((n, 3), f),
                 "fulcrum_pos": ((n, 3), f), "arm_qfrc": ((n, 7), f), "arm_qvel": ((n, 7), f),
+                "arm_speed_ratio": ((n,), f),
                 "stick_grasped": ((n,), b), "stick_tip_pos": ((n, 3), f), "stick_tail_pos": ((n, 3), f),
                 "stick_tip_ref": ((n, 3), f), "stick_tail_ref": ((n, 3), f), "correct_hits": ((1,), i),
                 "step_hits": ((2 * n, 4), f), "n_step_hits": ((1,), i), "fulcrum_drift": ((n,), f),

@@ -92,3 +92,23 @@ def test_episode_ends_with_the_song():
             break
     assert steps == env.base_env.task.n_steps
     assert td["truncated"].item() and not td["terminated"].item()
+
+
+def test_arm_speed_ratio_is_the_peak_joint_speed_over_the_panda_limit():
+    from dexdrummer.envs.models.panda import DQ_MAX
+
+    env = make_env(load_task_config(name="unimanual_exercise"), seed=0, transforms=False)
+    td = env.reset()
+    hold = env.hold_action()
+    td["action"] = hold
+    td = env.step(td)["next"]
+    assert td["info", "arm_speed_ratio"].shape == (1,) and td["info", "arm_speed_ratio"].item() < 0.05
+    # The wrist joint's target jumps by about a radian: within the step it turns faster than at its end.
+    lo, hi = env.task._arm_range[0, 6]
+    jump = hold.clone()
+    jump[6] = hold[6] - 2.0 / (hi - lo)
+    td["action"] = jump
+    td = env.step(td)["next"]
+    peak = td["info", "arm_speed_ratio"].item()
+    at_end = abs(td["info", "arm_qvel"][0, 6].item()) / DQ_MAX[6]
+    assert peak >= at_end and peak > 0.2
