@@ -52,9 +52,11 @@ class DrumEnv(EnvBase):
         self._info_shapes = self.task.info_shapes()
         self._info_float_keys = [k for k, (_, t) in self._info_shapes.items() if t is np.float32]
         self._info_other_keys = [k for k, (_, t) in self._info_shapes.items() if t is not np.float32]
-        # Observations and float infos share one buffer per step, split into views.
-        self._float_sizes = [dims[k] for k in OBSERVATION_KEYS] + [
-            int(np.prod(self._info_shapes[k][0])) for k in self._info_float_keys]
+        # Observations and float infos share one buffer per step; each is a view of a slice of it.
+        sizes = [dims[k] for k in OBSERVATION_KEYS] + [int(np.prod(self._info_shapes[k][0]))
+                                                       for k in self._info_float_keys]
+        ends = np.cumsum([0] + sizes).tolist()
+        self._float_slices = [slice(a, b) for a, b in zip(ends[:-1], ends[1:])]
         self.observation_spec = Composite(obs, device=device)
         self.action_spec = Bounded(-1.0, 1.0, shape=(self.task.action_dim,), dtype=torch.float32, device=device)
         self.reward_spec = Unbounded(shape=(1,), dtype=torch.float32, device=device)
@@ -83,10 +85,11 @@ class DrumEnv(EnvBase):
         info = self.task.info(physics)
         floats = np.concatenate([*self.task.observation_parts(physics),
                                  *(np.ravel(info[k]) for k in self._info_float_keys)], dtype=np.float32)
-        views = torch.from_numpy(floats).split(self._float_sizes)
+        # (numpy slices made tensors cost half of torch.split and view on this hot path)
         n = len(OBSERVATION_KEYS)
-        out = dict(zip(OBSERVATION_KEYS, views[:n]))
-        out["info"] = {k: v.view(self._info_shapes[k][0]) for k, v in zip(self._info_float_keys, views[n:])}
+        out = {k: torch.from_numpy(floats[s]) for k, s in zip(OBSERVATION_KEYS, self._float_slices)}
+        out["info"] = {k: torch.from_numpy(floats[s].reshape(self._info_shapes[k][0]))
+                       for k, s in zip(self._info_float_keys, self._float_slices[n:])}
         for k in self._info_other_keys:
             out["info"][k] = torch.from_numpy(np.asarray(info[k], dtype=self._info_shapes[k][1])
                                               .reshape(self._info_shapes[k][0]))
