@@ -25,3 +25,19 @@ def test_reactive_hand_holding_its_targets_equals_the_fixed_grasp(unimanual_cfg)
     a = check_grasp(replace(unimanual_cfg, grasp_mode="reactive"), duration_s=2.0)
     b = check_grasp(replace(unimanual_cfg, grasp_mode="fixed"), duration_s=2.0)
     assert np.allclose(a.max_drift_mm, b.max_drift_mm) and a.hits == b.hits
+
+
+@pytest.mark.slow
+def test_a_finer_physics_step_stiffens_the_pads_and_the_stick_creeps_less(unimanual_cfg):
+    """The hand-stick contacts take the stiffest time constant the step allows (twice the step):
+    at 0.5 ms the stick creeps along the pinch a third as fast as at 1 ms."""
+    from dexdrummer.envs.composer_env import make_composer_env
+
+    fine = replace(unimanual_cfg, physics_timestep=0.0005)
+    env = make_composer_env(fine, seed=0)
+    m = env.physics.model
+    pad = [i for i in range(m.ngeom) if m.geom(i).name.endswith("pad_1")][0]
+    assert m.geom_solref[pad, 0] == pytest.approx(0.001)
+    coarse_drift = max(check_grasp(unimanual_cfg, duration_s=10.0).max_drift_mm)
+    fine_drift = max(check_grasp(fine, duration_s=10.0).max_drift_mm)
+    assert fine_drift < 0.5 * coarse_drift

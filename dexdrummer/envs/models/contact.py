@@ -23,6 +23,15 @@ KIT_NO_STICK = dict(contype=KIT_BIT, conaffinity=ARM_BIT)
 # Hand-stick contacts (grasp_probe.md, round two): torsional and rolling friction against the
 # stick rolling out of the grip, stiff pads so it does not sink in.
 GRIP = dict(condim=6, friction=(1.0, 0.01, 0.005), solref=(0.002, 1.0), solimp=(0.99, 0.999, 0.001, 0.5, 2))
+
+
+def grip_solref(timestep: float) -> tuple[float, float]:
+    """The hand-stick contacts' solref for a physics step: the stiffest MuJoCo accepts (it clamps
+    the time constant to twice the step). Stiffer pads creep less: a 0.5 ms step with 1 ms pads
+    took grasp-check's drift over 20 s from 16.9 to 5.8 mm (DEVELOPERS.md)."""
+    return (2.0 * timestep, GRIP["solref"][1])
+
+
 # Drum heads (robot_specs.md section 4): about 4 ms of contact and a restitution near 0.6.
 # priority makes the head's settings win over the stick's in stick-head contacts.
 HEAD = dict(condim=3, friction=(0.6, 0.005, 0.0001), solref=(0.008, 0.16), solimp=(0.95, 0.99, 0.001),
