@@ -520,11 +520,11 @@ class SongTask(composer.Task):
             n = self.cfg.n_substeps // pd
             frac = k / n if self.cfg.pd_interpolate else 1.0
             physics.data.ctrl[:] = self._cmd_prev + frac * (self._cmd_next - self._cmd_prev)
+            self._sample_arm_speed(physics.data)  # at the PD updates, as control_step samples it
         self._substep += 1
 
     def after_substep(self, physics, random_state):
         np.maximum(self._grip_count, physics.data.sensordata[self._grip_slice], out=self._grip_count)
-        self._sample_arm_speed(physics.data)
         new = self._hits.update(physics.model.ptr, physics.data.ptr)
         if new:
             self._on_hits(physics, new)
