@@ -201,6 +201,7 @@ def play(cfg) -> dict:
     from dexdrummer.envs.torchrl_env import make_env, task_config_from
 
     task_cfg = task_config_from(cfg)
+    costs = arm_costs(cfg)  # a bad planner config fails here, before anything is written
     t0 = time.perf_counter()
     reward = OmegaConf.to_container(cfg.reward, resolve=True) if cfg.get("reward") is not None else None
     env = make_env(task_cfg, seed=int(cfg.get("seed", 0)), reward=reward)  # a bad song or config fails here
@@ -210,7 +211,7 @@ def play(cfg) -> dict:
     task = env.base_env.task
     log.info("planning %s: %d hits over %.1f s, %d hands", task.score.name, len(task.score), task.episode_s,
              task.n_hands)
-    arm_plan = arm_plan_for(task, env.base_env.physics, arm_costs(cfg))
+    arm_plan = arm_plan_for(task, env.base_env.physics, costs)
     plan_s = time.perf_counter() - t0
     record = perform(env, open_loop(task, arm_plan), video=bool(cfg.get("video", True)),
                      progress=bool(cfg.get("progress", True)))

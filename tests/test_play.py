@@ -42,6 +42,17 @@ def test_play_with_an_unknown_song_is_one_line(tmp_path):
     assert len(lines) == 1 and "unknown song" in lines[0] and "Traceback" not in proc.stderr
 
 
+@pytest.mark.parametrize("override, needle", [("planner.arm.tolerance=-1", "tolerance must be positive"),
+                                              ("planner.arm.velocity_margin=1.5", "velocity_margin")])
+def test_play_with_an_impossible_planner_config_is_one_line_and_writes_nothing(tmp_path, override, needle):
+    out = tmp_path / "run"
+    proc = subprocess.run([sys.executable, "-m", "dexdrummer.cli", "play", override, f"out={out}"],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    lines = [ln for ln in proc.stderr.strip().splitlines() if not ln.startswith("INFO")]
+    assert len(lines) == 1 and needle in lines[0] and not out.exists()
+
+
 @pytest.mark.slow
 def test_play_all_tabulates_each_song_in_its_own_run_directory(tmp_path, capsys):
     out = tmp_path / "all"

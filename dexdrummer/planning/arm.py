@@ -48,6 +48,23 @@ class ArmCosts:
     tolerance: float = 1e-6
     acceptable_tolerance: float = 1e-4
 
+    def __post_init__(self) -> None:
+        from dexdrummer.config import ConfigError
+
+        problems = []
+        if not self.tracking > 0:
+            problems.append("tracking must be positive")
+        if min(self.velocity, self.acceleration, self.posture) < 0:
+            problems.append("velocity, acceleration and posture weights must be >= 0")
+        if not 0 < self.velocity_margin <= 1:
+            problems.append("velocity_margin must be in (0, 1]")
+        if self.max_iter < 1:
+            problems.append("max_iter must be >= 1")
+        if not 0 < self.tolerance <= self.acceptable_tolerance:
+            problems.append("tolerance must be positive and at most acceptable_tolerance")
+        if problems:
+            raise ConfigError("planner.arm: " + "; ".join(problems))
+
 
 def ik_seed(points: ca.Function, jacobian: ca.Function, ref: np.ndarray, q_start: np.ndarray,
             max_step: np.ndarray, iterations: int = 4, damping: float = 1e-4) -> np.ndarray:
