@@ -129,6 +129,7 @@ def _policy_from_checkpoint(state: dict):
 def export_policy(checkpoint, path) -> Path:
     """Writes the checkpoint's deterministic policy to ``path`` (TorchScript) and ``path``.json."""
     from dexdrummer.agents.checkpoint import load_checkpoint
+    from dexdrummer.envs.task import observation_dims
     from dexdrummer.envs.torchrl_env import OBSERVATION_KEYS
     from dexdrummer.play import arm_costs
 
@@ -141,9 +142,7 @@ def export_policy(checkpoint, path) -> Path:
     if loc.shape != (obs_dim,):
         raise ExportError(f"the normaliser's statistics have shape {tuple(loc.shape)}, the policy takes {obs_dim}")
     n = task_cfg.n_hands
-    sizes = {"arm_qpos": 7 * n, "hand_qpos": 20 * n, "stick_head_pos": 3 * n, "stick_tail_pos": 3 * n,
-             "plan_stick_head": 3 * n * task_cfg.lookahead, "plan_stick_tail": 3 * n * task_cfg.lookahead,
-             "stick_grasped": n, "prev_drum": 7, "next_drum": 7, "time_to_next_hit": 1}
+    sizes = observation_dims(n, task_cfg.lookahead)
     if sum(sizes.values()) != obs_dim:
         raise ExportError(f"the policy takes {obs_dim} observations, its task {task_cfg.name} gives "
                           f"{sum(sizes.values())}")

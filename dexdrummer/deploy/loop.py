@@ -107,10 +107,8 @@ class DeployStage:
         self.n_steps = task.n_steps
         self.dt = task.control_timestep
         m = physics.model
-        self._arm_qadr = np.array([m.jnt_qposadr[physics.bind(a.joints).element_id] for a in task.arms])
-        self._hand_qadr = np.array([m.jnt_qposadr[physics.bind(h.joints).element_id] for h in task.hands])
-        self.arm_range = np.array([m.actuator_ctrlrange[physics.bind(a.actuators).element_id] for a in task.arms])
-        self.hand_range = np.array([m.actuator_ctrlrange[physics.bind(h.actuators).element_id] for h in task.hands])
+        self._arm_qadr, self._hand_qadr = task._arm_joint_qadr, task._hand_joint_qadr
+        self.arm_range, self.hand_range = task._arm_range, task._hand_range
         s = task.settled
         self.start_arm = s.qpos[self._arm_qadr].copy()
         self.hand_targets = s.hand_targets.copy()

@@ -229,9 +229,7 @@ class SimTwinRobot:
         self.task = self.env.task
         self.physics = physics
         self.n_hands = self.task.n_hands
-        m = physics.model
-        self._arm_qadr = np.array([m.jnt_qposadr[physics.bind(a.joints).element_id] for a in self.task.arms])
-        self._hand_qadr = np.array([m.jnt_qposadr[physics.bind(h.joints).element_id] for h in self.task.hands])
+        self._arm_qadr, self._hand_qadr = self.task._arm_joint_qadr, self.task._hand_joint_qadr
         self._reactive = self.task.cfg.grasp_mode == "reactive"
         self._rng = np.random.default_rng(settings.seed)
         self.dt = self.task.control_timestep
@@ -332,17 +330,7 @@ class SimTwinRobot:
 
     def _ctrl_of(self, action: np.ndarray) -> np.ndarray:
         """The servo set-points the task makes of a stage action (its before_step's mapping)."""
-        ctrl = self.physics.data.ctrl.copy()
-        a = action.reshape(self.n_hands, -1)
-        for h in range(self.n_hands):
-            arm_ids = self.physics.bind(self.task.arms[h].actuators).element_id
-            lo, hi = self.physics.model.actuator_ctrlrange[arm_ids].T
-            ctrl[arm_ids] = lo + (a[h, :7] + 1) * 0.5 * (hi - lo)
-            if self._reactive:
-                hand_ids = self.physics.bind(self.task.hands[h].actuators).element_id
-                lo, hi = self.physics.model.actuator_ctrlrange[hand_ids].T
-                ctrl[hand_ids] = lo + (a[h, 7:] + 1) * 0.5 * (hi - lo)
-        return ctrl
+        return self.task.servo_targets(action, self.physics.data.ctrl)
 
     def release_hold(self) -> None:
         self.holding = False

@@ -46,6 +46,14 @@ GRIP_LINKS = ("1_4", "2_3", "2_4", "3_4", "4_4", "5_4")
 _FINGER_LINK_A, _FINGER_LINK_B = [0, 1, 3, 4, 5], [0, 2, 3, 4, 5]  # GRIP_LINKS columns per finger
 
 
+def observation_dims(n_hands: int, lookahead: int) -> dict[str, int]:
+    """Table II's observation sizes for ``n_hands`` hands and a plan ``lookahead`` steps ahead."""
+    n, L = n_hands, lookahead
+    return {"arm_qpos": 7 * n, "hand_qpos": 20 * n, "stick_head_pos": 3 * n, "stick_tail_pos": 3 * n,
+            "plan_stick_head": 3 * n * L, "plan_stick_tail": 3 * n * L, "stick_grasped": n,
+            "prev_drum": 7, "next_drum": 7, "time_to_next_hit": 1}
+
+
 def build_score(cfg: TaskConfig, piece_names: tuple[str, ...]) -> tuple[Score, dict[str, int]]:
     """The target score of an episode: the song slowed, cut, mapped, merged, after a lead-in."""
     mapping = get_mapping(cfg.mapping)
@@ -489,10 +497,11 @@ class SongTask(composer.Task):
             parts.append(self.normalise_hand(s.hand_targets))
         return np.concatenate(parts, axis=1).reshape(-1)
 
-    def before_step(self, physics, action, random_state):
+    def servo_targets(self, action, ctrl: np.ndarray) -> np.ndarray:
+        """The servo set-points (a copy of ``ctrl`` with the arms' and hands' entries set) that a
+        stage action in [-1, 1] asks for; the fixed grasp keeps the settled finger targets."""
         a = np.clip(np.asarray(action, dtype=np.float64).reshape(self.n_hands, -1), -1.0, 1.0)
-        self._cmd_prev = physics.data.ctrl.copy()
-        target = self._cmd_prev.copy()
+        target = np.array(ctrl, dtype=np.float64)
         lo, hi = self._arm_range[..., 0], self._arm_range[..., 1]
         target[self._arm_act] = lo + (a[:, :7] + 1) * 0.5 * (hi - lo)
         if self.cfg.grasp_mode == "reactive":
@@ -500,7 +509,11 @@ class SongTask(composer.Task):
             target[self._hand_act] = hlo + (a[:, 7:] + 1) * 0.5 * (hhi - hlo)
         else:
             target[self._hand_act] = self._settled.hand_targets
-        self._cmd_next = target
+        return target
+
+    def before_step(self, physics, action, random_state):
+        self._cmd_prev = physics.data.ctrl.copy()
+        self._cmd_next = self.servo_targets(action, self._cmd_prev)
         self._substep = 0
         self._grip_count[:] = 0.0
         self._speed_peak[:] = 0.0
@@ -693,10 +706,7 @@ class SongTask(composer.Task):
         return [fn(physics) for fn in self._observation_fns.values()]
 
     def observation_dims(self) -> dict[str, int]:
-        n, L = self.n_hands, self.cfg.lookahead
-        return {"arm_qpos": 7 * n, "hand_qpos": 20 * n, "stick_head_pos": 3 * n, "stick_tail_pos": 3 * n,
-                "plan_stick_head": 3 * n * L, "plan_stick_tail": 3 * n * L, "stick_grasped": n,
-                "prev_drum": 7, "next_drum": 7, "time_to_next_hit": 1}
+        return observation_dims(self.n_hands, self.cfg.lookahead)
 
     def schedule_features(self, step: int, t: float) -> dict[str, np.ndarray]:
         """The plan and score features of control step ``step`` at time ``t``, touching no physics.
