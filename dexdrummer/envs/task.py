@@ -423,8 +423,7 @@ class SongTask(composer.Task):
         self._set_stick_kit_contact(physics, self.stick_kit_contact)
         for piece, g in self._light_geom.items():
             m.geom_rgba[g] = self.kit.base_rgba(piece)
-        self._lit_until = {p: -1.0 for p in self._light_geom}
-        self._lit_pieces: set[str] = set()
+        self._lit_until: dict[str, float] = {}  # the pieces lit by a hit, and until when
         self._hits.reset()
         self._matched = np.zeros(len(self.score), dtype=bool)
         self._step_hits: list = []
@@ -519,11 +518,11 @@ class SongTask(composer.Task):
         self._speed_peak[:] = 0.0
         self._step_hits = []
         self._correct_this_step = 0
-        if self._lit_pieces:  # hits light their piece for LIGHT_S
+        if self._lit_until:  # hits light their piece for LIGHT_S
             t = physics.data.time
-            for piece in [p for p in self._lit_pieces if self._lit_until[p] < t]:
+            for piece in [p for p, until in self._lit_until.items() if until < t]:
                 physics.model.geom_rgba[self._light_geom[piece]] = self.kit.base_rgba(piece)
-                self._lit_pieces.discard(piece)
+                del self._lit_until[piece]
 
     def before_substep(self, physics, action, random_state):
         # The 20 Hz command reaches the servos through 100 Hz PD updates, interpolated or held.
@@ -550,7 +549,6 @@ class SongTask(composer.Task):
             if g is not None:
                 physics.model.geom_rgba[g] = HIT_RGBA
                 self._lit_until[hit.piece] = hit.time_s + LIGHT_S
-                self._lit_pieces.add(hit.piece)
 
     def _match(self, hit) -> int:
         """Online one-to-one matching against the score, for the drum-hit reward."""
