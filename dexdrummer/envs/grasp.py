@@ -26,14 +26,25 @@ class GraspSpec:
     hand_qpos: np.ndarray  # (20,) in dg5f.JOINT_NAMES order
     fulcrum_in_palm: np.ndarray  # (3,)
     axis_in_palm: np.ndarray  # (3,) unit, butt to tip
+    # How the fingers squeeze. "relock" (the grasp probe's recipe): close with flexion targets
+    # ``squeeze_rad`` past the grasp under the hand's force limits, then relock the flexion servos
+    # stiff (``relock_kp``) with whatever torque the closing left. "torque": a set torque per
+    # finger (thumb, index, middle, ring, little; N m on each flexion joint) held by soft flexion
+    # servos (``flex_kp``) whose targets sit torque / kp past the settled angles, so the stick
+    # can pivot and the fingers follow it with nearly the same force.
+    squeeze: str = "relock"
     squeeze_rad: float = 0.6
+    relock_kp: float = 50.0
+    relock_force_scale: float = 1.5
+    squeeze_torque: tuple[float, ...] = (0.3, 0.3, 0.2, 0.2, 0.15)
+    flex_kp: float = 5.0
+    flex_kv: float = 0.05
+    flex_force: float = 1.0
     close_s: float = 0.6
     settle_max_s: float = 1.5
     still_speed: float = 0.002
     still_angular: float = 0.05
     still_window_s: float = 0.1
-    relock_kp: float = 50.0
-    relock_force_scale: float = 1.5
     held_radius: float = 0.02
     name: str = "matched"
 
@@ -65,13 +76,31 @@ def load_grasp(name: str = "matched") -> GraspSpec:
     missing = [n for n in dg5f.JOINT_NAMES if n not in q]
     if missing:
         raise ConfigError(f"{path}: hand_qpos lacks joints {missing}")
-    return GraspSpec(hand_qpos=np.array([float(q[n]) for n in dg5f.JOINT_NAMES]),
+    squeeze = data.pop("squeeze", "relock")
+    if squeeze not in ("relock", "torque"):
+        raise ConfigError(f"{path}: squeeze must be 'relock' or 'torque', not {squeeze!r}")
+    torque = data.get("squeeze_torque")
+    if torque is not None and (len(torque) != 5 or not all(0.0 < float(t) <= MAX_SQUEEZE_TORQUE for t in torque)):
+        raise ConfigError(f"{path}: squeeze_torque must be five torques in (0, {MAX_SQUEEZE_TORQUE}] N m "
+                          "(thumb, index, middle, ring, little)")
+    if float(data.get("flex_force", 1.0)) > dg5f.STALL_TORQUE:
+        raise ConfigError(f"{path}: flex_force above the DG-5F's stall torque ({dg5f.STALL_TORQUE} N m)")
+    return GraspSpec(squeeze=squeeze, hand_qpos=np.array([float(q[n]) for n in dg5f.JOINT_NAMES]),
                      fulcrum_in_palm=np.asarray(data.pop("fulcrum_in_palm"), float),
                      axis_in_palm=np.asarray(data.pop("axis_in_palm"), float), name=path.stem,
-                     **{k: float(v) for k, v in data.items()})
+                     **{k: (tuple(float(x) for x in v) if isinstance(v, list) else float(v))
+                        for k, v in data.items()})
 
 
+MAX_SQUEEZE_TORQUE = dg5f.RATED_TORQUE  # a held squeeze within the joints' rated torque
 FLEX_MASK = np.array([j.kind == "flex" for f in sorted(dg5f.FINGERS) for j in dg5f.FINGERS[f]])
+FINGER_OF_JOINT = np.array([f for f in sorted(dg5f.FINGERS) for _ in dg5f.FINGERS[f]])
+
+
+def squeeze_torques(spec: GraspSpec) -> np.ndarray:
+    """(20,) the set squeeze torque of each joint: the finger's on its flexions, 0 elsewhere."""
+    per_finger = np.asarray(spec.squeeze_torque, float)
+    return np.where(FLEX_MASK, per_finger[FINGER_OF_JOINT - 1], 0.0)
 
 
 @dataclass

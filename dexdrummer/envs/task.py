@@ -261,17 +261,25 @@ class SongTask(composer.Task):
         return np.array(points)
 
     def _settle(self, physics) -> grasp_lib.SettledGrasp:
-        """Close the fingers on welded sticks, release, wait until still, relock (grasp_probe.md)."""
+        """Close the fingers on welded sticks, release, wait until still, then set the squeeze that
+        every episode starts from (``GraspSpec.squeeze``: relocked stiff, or a set torque)."""
         m, d = physics.model, physics.data
         spec_of = [self.grasp_spec if h == 0 else self.grasp_spec.mirrored() for h in range(self.n_hands)]
         q_arm = self._start_pose(physics)
         flex = grasp_lib.FLEX_MASK
         for h in range(self.n_hands):
+            spec = spec_of[h]
             d.qpos[self._arm_joint_qadr[h]] = q_arm[h]
             d.ctrl[self._arm_act[h]] = q_arm[h]
-            d.qpos[self._hand_joint_qadr[h]] = spec_of[h].hand_qpos
-            d.ctrl[self._hand_act[h]] = np.where(flex, spec_of[h].hand_qpos + spec_of[h].squeeze_rad,
-                                                 spec_of[h].hand_qpos)
+            d.qpos[self._hand_joint_qadr[h]] = spec.hand_qpos
+            if spec.squeeze == "torque":
+                for a in self._hand_act[h][flex]:
+                    m.actuator_gainprm[a, 0] = spec.flex_kp
+                    m.actuator_biasprm[a, 1:3] = (-spec.flex_kp, -spec.flex_kv)
+                    m.actuator_forcerange[a] = (-spec.flex_force, spec.flex_force)
+                d.ctrl[self._hand_act[h]] = spec.hand_qpos + grasp_lib.squeeze_torques(spec) / spec.flex_kp
+            else:
+                d.ctrl[self._hand_act[h]] = np.where(flex, spec.hand_qpos + spec.squeeze_rad, spec.hand_qpos)
         mujoco.mj_kinematics(m.ptr, d.ptr)
         for h in range(self.n_hands):
             spec = spec_of[h]
@@ -294,35 +302,27 @@ class SongTask(composer.Task):
             mujoco.mj_step(m.ptr, d.ptr)
 
         d.eq_active[self._weld_ids] = 0
-        window = int(round(spec.still_window_s / dt))
-        still, prev = 0, self._stick_in_palm(d)
-        steps = 0
-        for steps in range(1, int(round(spec.settle_max_s / dt)) + 1):
-            mujoco.mj_step(m.ptr, d.ptr)
-            cur = self._stick_in_palm(d)
-            speed = np.linalg.norm(cur[:, :3] - prev[:, :3], axis=1) / dt
-            ang = np.linalg.norm(cur[:, 3:] - prev[:, 3:], axis=1) / dt  # tip direction change ~ rad/s
-            prev = cur
-            still = still + 1 if np.all(speed < spec.still_speed) and np.all(ang < spec.still_angular) else 0
-            if still >= window:
-                break
-        else:
-            log.warning("the grasp did not come to rest within %.1f s", spec.settle_max_s)
-        # Relock: stiff flexion servos whose target keeps the settled squeeze.
+        steps = self._wait_until_still(physics, spec)
         targets = np.zeros((self.n_hands, dg5f.N_JOINTS))
         for h in range(self.n_hands):
-            acts = self._hand_act[h]
-            tau = d.actuator_force[acts]
-            q = d.qpos[self._hand_joint_qadr[h]]
-            kp = spec.relock_kp
-            for k in np.flatnonzero(flex):
-                a = acts[k]
-                m.actuator_gainprm[a, 0] = kp
-                m.actuator_biasprm[a, 1] = -kp
-                m.actuator_biasprm[a, 2] = -kp / 100.0  # kv: the closing servos' damping ratio kept
-                m.actuator_forcerange[a] *= spec.relock_force_scale
-            targets[h] = np.where(flex, q + tau / kp, d.ctrl[acts])
+            acts, q = self._hand_act[h], d.qpos[self._hand_joint_qadr[h]]
+            if spec_of[h].squeeze == "torque":
+                # Each flexion target torque / kp past where its joint came to rest: the settled
+                # squeeze is the set torque, not what the closing happened to leave.
+                targets[h] = np.where(flex, q + grasp_lib.squeeze_torques(spec_of[h]) / spec_of[h].flex_kp,
+                                      d.ctrl[acts])
+            else:
+                # Relock: stiff flexion servos whose target keeps the settled squeeze.
+                tau, kp = d.actuator_force[acts], spec_of[h].relock_kp
+                for a in acts[flex]:
+                    m.actuator_gainprm[a, 0] = kp
+                    m.actuator_biasprm[a, 1] = -kp
+                    m.actuator_biasprm[a, 2] = -kp / 100.0  # kv: the closing servos' damping ratio kept
+                    m.actuator_forcerange[a] *= spec_of[h].relock_force_scale
+                targets[h] = np.where(flex, q + tau / kp, d.ctrl[acts])
             d.ctrl[acts] = targets[h]
+        if spec.squeeze == "torque":
+            steps += self._wait_until_still(physics, spec)
         self._set_stick_kit_contact(physics, True)
         mujoco.mj_forward(m.ptr, d.ptr)
         rel = self._stick_in_palm(d)
@@ -340,9 +340,27 @@ class SongTask(composer.Task):
             m.site_pos[self._grasp_tip_site[h]] = settled.tip_in_palm[h]
         self._settled_model_arrays = {"actuator_forcerange": m.actuator_forcerange.copy(),
                                       "site_pos": m.site_pos.copy()}
-        self._relocked_gain = m.actuator_gainprm[:, 0].copy()
-        self._relocked_bias = m.actuator_biasprm[:, :3].copy()
+        self._settled_gain = m.actuator_gainprm[:, 0].copy()
+        self._settled_bias = m.actuator_biasprm[:, :3].copy()
         return settled
+
+    def _wait_until_still(self, physics, spec: grasp_lib.GraspSpec) -> int:
+        """Steps until every stick is still in its palm frame for ``still_window_s``; the steps taken."""
+        m, d = physics.model, physics.data
+        dt = m.opt.timestep
+        window = int(round(spec.still_window_s / dt))
+        still, prev = 0, self._stick_in_palm(d)
+        for steps in range(1, int(round(spec.settle_max_s / dt)) + 1):
+            mujoco.mj_step(m.ptr, d.ptr)
+            cur = self._stick_in_palm(d)
+            speed = np.linalg.norm(cur[:, :3] - prev[:, :3], axis=1) / dt
+            ang = np.linalg.norm(cur[:, 3:] - prev[:, 3:], axis=1) / dt  # tip direction change ~ rad/s
+            prev = cur
+            still = still + 1 if np.all(speed < spec.still_speed) and np.all(ang < spec.still_angular) else 0
+            if still >= window:
+                return steps
+        log.warning("the grasp did not come to rest within %.1f s", spec.settle_max_s)
+        return steps
 
     def _in_palm(self, d, points: np.ndarray) -> np.ndarray:
         """(n_hands, 3): world points, one per hand, in each palm's frame."""
@@ -417,8 +435,8 @@ class SongTask(composer.Task):
         d.ctrl[:] = s.ctrl
         d.time = 0.0
         d.eq_active[self._weld_ids] = 0
-        m.actuator_gainprm[:, 0] = self._relocked_gain * gain_scale
-        m.actuator_biasprm[:, :3] = self._relocked_bias * gain_scale
+        m.actuator_gainprm[:, 0] = self._settled_gain * gain_scale
+        m.actuator_biasprm[:, :3] = self._settled_bias * gain_scale
         m.geom_friction[self._stick_geom_ids, 0] = np.maximum(self._nominal_friction + friction_offset, 0.05)
         self._set_stick_kit_contact(physics, self.stick_kit_contact)
         for piece, g in self._light_geom.items():

@@ -77,6 +77,9 @@ POSE_KP, POSE_KV, POSE_FORCE = 30.0, 0.3, 3.0
 FLEX_KP, FLEX_KV = 20.0, 0.2
 FLEX_FORCE = {1: 0.8, 2: 0.8, 3: 0.15, 4: 0.15, 5: 0.15}
 RELOCK_KP, RELOCK_FORCE_SCALE = 50.0, 1.5
+# The fact sheet's joint torques (robot_specs.md 2d; a third-party listing, unverified): what a
+# joint holds continuously, and its peak.
+RATED_TORQUE, STALL_TORQUE = 0.4, 2.0
 
 _AXES = {"x": np.array([1.0, 0, 0]), "y": np.array([0, 1.0, 0]), "z": np.array([0, 0, 1.0])}
 _MIRROR = np.array([1.0, -1.0, 1.0])

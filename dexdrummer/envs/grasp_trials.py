@@ -1,0 +1,168 @@
+"""Simulated trials of a candidate grip on ``grasp_synth.GripModel``: settle, arm strokes, finger strokes.
+
+The static search says a grip exists; these say whether it holds. Each trial
+settles the grip as the stage does (``SongTask._settle``: welded stick, fingers
+closing with the grasp's squeeze, release, wait until still), then strokes the
+wrist (the arm's stroke) or the fingers (``planning.finger_stroke``) and records
+where the stick sits in the palm frame. A hand and a stick step in about 40 us,
+so a few seconds of each trial rank dozens of candidates in a minute.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import mujoco
+import numpy as np
+
+from dexdrummer.envs import grasp as grasp_lib
+from dexdrummer.envs.grasp_synth import Candidate, GripModel
+from dexdrummer.envs.models import dg5f
+from dexdrummer.planning.finger_stroke import FingerStrokeParams, finger_offsets, periodic_profile
+
+HELD_RADIUS = 0.02
+_FINGER_OF_GEOM = {}
+
+
+@dataclass
+class TrialResult:
+    settle_move_mm: float
+    settled_fingers: list[str]  # the fingers touching the stick once it settled
+    arm_hold: float  # share of samples with thumb and index touching and the fulcrum within 2 cm
+    arm_drift_mm: float
+    finger_hold: float
+    finger_drift_mm: float
+    finger_tip_p2p_mm: float  # the tip's travel along the palm normal under finger strokes
+    finger_contact_fraction: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def score(self) -> float:
+        """Higher is better: all five fingers, held through both trials, little drift, a long
+        finger stroke. The terms are on comparable scales (mm, and 10 per finger)."""
+        return (10.0 * len(self.settled_fingers) + 20.0 * (self.arm_hold + self.finger_hold)
+                - self.arm_drift_mm - self.finger_drift_mm + 0.5 * min(self.finger_tip_p2p_mm, 60.0)
+                + 5.0 * sum(min(v, 0.5) for k, v in self.finger_contact_fraction.items() if k in ("middle", "ring")))
+
+    def to_dict(self) -> dict:
+        return {**asdict(self), "score": round(self.score, 2)}
+
+
+def spec_of(candidate: Candidate, **squeeze) -> grasp_lib.GraspSpec:
+    return grasp_lib.GraspSpec(hand_qpos=candidate.hand_qpos, fulcrum_in_palm=candidate.fulcrum_in_palm,
+                               axis_in_palm=candidate.axis_in_palm, **squeeze)
+
+
+def _finger_of_geoms(model: GripModel) -> dict[int, str]:
+    out = {}
+    for name, gid in model.geom.items():
+        if name.startswith(("geom_", "pad_")):
+            out[gid] = dg5f.FINGER_NAMES[int(name.split("_")[1])]
+    return out
+
+
+def touching(model: GripModel) -> set[str]:
+    """The fingers whose links touch the stick now."""
+    d = model.d
+    sticks = set(model.stick_geoms)
+    finger_of = _finger_of_geoms(model)
+    out = set()
+    for i in range(d.ncon):
+        g1, g2 = d.contact[i].geom1, d.contact[i].geom2
+        other = g2 if g1 in sticks else g1 if g2 in sticks else None
+        if other in finger_of:
+            out.add(finger_of[other])
+    return out
+
+
+def _in_palm(model: GripModel, point: np.ndarray) -> np.ndarray:
+    d = model.d
+    return d.xmat[model.palm_body].reshape(3, 3).T @ (point - d.xpos[model.palm_body])
+
+
+def settle(model: GripModel, spec: grasp_lib.GraspSpec) -> np.ndarray:
+    """Settles the grip from the candidate's pose; returns the servo targets it holds after."""
+    m, d = model.m, model.d
+    mujoco.mj_resetData(m, d)
+    flex = grasp_lib.FLEX_MASK
+    acts = model.hand_act
+    if spec.squeeze == "torque":
+        for a in acts[flex]:
+            m.actuator_gainprm[a, 0] = spec.flex_kp
+            m.actuator_biasprm[a, 1:3] = (-spec.flex_kp, -spec.flex_kv)
+            m.actuator_forcerange[a] = (-spec.flex_force, spec.flex_force)
+        d.ctrl[acts] = spec.hand_qpos + grasp_lib.squeeze_torques(spec) / spec.flex_kp
+    else:
+        d.ctrl[acts] = np.where(flex, spec.hand_qpos + spec.squeeze_rad, spec.hand_qpos)
+    model.set(spec.hand_qpos, spec.fulcrum_in_palm, spec.axis_in_palm)
+    w = model.weld_id
+    m.eq_data[w, :] = 0.0
+    m.eq_data[w, 3:6] = spec.fulcrum_in_palm
+    m.eq_data[w, 6:10] = grasp_lib.quat_from_matrix(spec.stick_rotation_in_palm())
+    m.eq_data[w, 10] = 1.0
+    d.eq_active[w] = 1
+    dt = m.opt.timestep
+    for _ in range(int(round(spec.close_s / dt))):
+        mujoco.mj_step(m, d)
+    d.eq_active[w] = 0
+    for _ in range(int(round(0.5 / dt))):
+        mujoco.mj_step(m, d)
+    q = d.qpos[model.hand_qadr]
+    if spec.squeeze == "torque":
+        d.ctrl[acts] = np.where(flex, q + grasp_lib.squeeze_torques(spec) / spec.flex_kp, d.ctrl[acts])
+    else:
+        tau = d.actuator_force[acts].copy()
+        for a in acts[flex]:
+            m.actuator_gainprm[a, 0] = spec.relock_kp
+            m.actuator_biasprm[a, 1:3] = (-spec.relock_kp, -spec.relock_kp / 100.0)
+            m.actuator_forcerange[a] *= spec.relock_force_scale
+        d.ctrl[acts] = np.where(flex, q + tau / spec.relock_kp, d.ctrl[acts])
+    for _ in range(int(round(0.3 / dt))):
+        mujoco.mj_step(m, d)
+    return d.ctrl[acts].copy()
+
+
+def _stroke(model: GripModel, targets: np.ndarray, duration_s: float, wrist=None, fingers=None):
+    """Steps ``duration_s`` with the wrist angle ``wrist(t)`` and finger offsets ``fingers(t)``
+    (sampled every 10 ms, as the stage's PD updates); returns per-sample drift, held, tip, touch."""
+    m, d = model.m, model.d
+    dt = m.opt.timestep
+    ref = _in_palm(model, d.site_xpos[model.fulcrum_site].copy())
+    n = int(round(duration_s / 0.01))
+    drift, held, tip, touch = np.zeros(n), np.zeros(n, bool), np.zeros((n, 3)), []
+    for k in range(n):
+        t = (k + 1) * 0.01
+        if wrist is not None:
+            d.ctrl[model.wrist_act] = wrist(t)
+        d.ctrl[model.hand_act] = targets + (fingers(t) if fingers is not None else 0.0)
+        for _ in range(int(round(0.01 / dt))):
+            mujoco.mj_step(m, d)
+        drift[k] = np.linalg.norm(_in_palm(model, d.site_xpos[model.fulcrum_site]) - ref)
+        now = touching(model)
+        touch.append(now)
+        held[k] = drift[k] <= HELD_RADIUS and {"thumb", "index"} <= now
+        tip[k] = _in_palm(model, d.site_xpos[model.tip_site].copy())
+    return drift, held, tip, touch
+
+
+def run_trials(model: GripModel, candidate: Candidate, squeeze: dict | None = None, rate_hz: float = 2.0,
+               duration_s: float = 4.0, wrist_rad: float = 0.35,
+               stroke: FingerStrokeParams = FingerStrokeParams()) -> TrialResult:
+    """Settle, then ``duration_s`` of wrist strokes, then (settled again) of finger strokes."""
+    spec = spec_of(candidate, **(squeeze or {}))
+    targets = settle(model, spec)
+    f0 = _in_palm(model, model.d.site_xpos[model.fulcrum_site].copy())
+    settle_move = float(np.linalg.norm(f0 - candidate.fulcrum_in_palm) * 1000)
+    settled = sorted(touching(model), key=list(dg5f.FINGER_NAMES.values()).index)
+    # Wrist strokes: 1 - |sin| reversing sharply at the bottom, as grasp-check's arm strokes do.
+    drift_a, held_a, _, _ = _stroke(model, targets, duration_s,
+                                    wrist=lambda t: wrist_rad * (np.abs(np.sin(np.pi * rate_hz * t)) - 0.5))
+    targets = settle(model, spec)
+    drift_f, held_f, tip, touch = _stroke(
+        model, targets, duration_s, fingers=lambda t: finger_offsets(periodic_profile(np.array([t]), rate_hz), stroke)[0])
+    tail = slice(len(tip) // 4, None)  # after the first strokes have set in
+    fraction = {name: round(float(np.mean([name in s for s in touch])), 3) for name in dg5f.FINGER_NAMES.values()}
+    return TrialResult(settle_move_mm=round(settle_move, 2), settled_fingers=settled,
+                       arm_hold=round(float(held_a.mean()), 3), arm_drift_mm=round(float(drift_a.max() * 1000), 2),
+                       finger_hold=round(float(held_f.mean()), 3), finger_drift_mm=round(float(drift_f.max() * 1000), 2),
+                       finger_tip_p2p_mm=round(float(np.ptp(tip[tail, 0]) * 1000), 1),
+                       finger_contact_fraction=fraction)
