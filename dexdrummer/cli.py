@@ -146,7 +146,7 @@ def _dotlist(overrides: list[str]):
 def _task_overrides(overrides: list[str]) -> tuple[list[str], dict[str, str]]:
     """Splits ``task=NAME``/``task.KEY=V`` (hydra) from this command's own ``key=value`` options."""
     own, hydra = _split_own(overrides, ("out", "camera", "width", "height", "duration_s", "rate_hz", "grasp_mode",
-                                        "lift", "press"))
+                                        "lift", "press", "mode"))
     return hydra, own
 
 
@@ -197,16 +197,37 @@ def _cmd_render_scene(args: argparse.Namespace) -> int:
 def _cmd_grasp_check(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
-    from dexdrummer.envs.grasp_check import check_grasp
+    from dexdrummer.config import ConfigError
+    from dexdrummer.envs.grasp_check import (DEFAULT_FINGER_LIFT, DEFAULT_LIFT, DEFAULT_PRESS, check_finger_strokes,
+                                             check_grasp)
     from dexdrummer.envs.torchrl_env import load_task_config
 
     hydra, own = _task_overrides(args.overrides)
+    mode = own.get("mode", "arm")
+    if mode not in ("arm", "fingers"):
+        raise ConfigError(f"grasp-check mode must be 'arm' or 'fingers', not {mode!r}")
     cfg = load_task_config(hydra)
-    modes = own.get("grasp_mode", "reactive,fixed").split(",")
-    from dexdrummer.envs.grasp_check import DEFAULT_LIFT, DEFAULT_PRESS
+    if mode == "fingers":
+        from dexdrummer.config import compose
+        from dexdrummer.planning.finger_stroke import FingerStrokeParams
 
-    reports = [check_grasp(replace(cfg, grasp_mode=mode), float(own.get("duration_s", 20.0)),
-                           float(own.get("rate_hz", 2.0)), float(own.get("lift", DEFAULT_LIFT)),
+        stroke = FingerStrokeParams(**dict(compose([]).planner.fingers))
+        rates = [_positive(own, "rate_hz", r) for r in own.get("rate_hz", "2,4").split(",")]
+        reports = check_finger_strokes(replace(cfg, grasp_mode="reactive"), rates_hz=rates,
+                                       duration_s=_positive(own, "duration_s", own.get("duration_s", 20.0)),
+                                       lift=float(own.get("lift", DEFAULT_FINGER_LIFT)), stroke=stroke)
+        if args.json:
+            print(json.dumps({"finger_strokes": [r.to_dict() for r in reports]}))
+            return 0
+        for r in reports:
+            print(f"{cfg.name} finger strokes at {r.rate_hz:g} Hz: tip {r.tip_peak_to_peak_mm} mm peak to peak, "
+                  f"{r.hits} hits in {r.cycles} cycles ({r.single_hit_cycles} with exactly one), impact "
+                  f"{r.impact_speed_mean} m/s, hold {r.hold_ratio}, max drift {r.max_drift_mm} mm, "
+                  f"finger contact {r.finger_contact_fraction}")
+        return 0
+    modes = own.get("grasp_mode", "reactive,fixed").split(",")
+    reports = [check_grasp(replace(cfg, grasp_mode=mode), _positive(own, "duration_s", own.get("duration_s", 20.0)),
+                           _positive(own, "rate_hz", own.get("rate_hz", 2.0)), float(own.get("lift", DEFAULT_LIFT)),
                            float(own.get("press", DEFAULT_PRESS))) for mode in modes]
     if args.json:
         print(json.dumps([r.to_dict() for r in reports]))
@@ -215,6 +236,63 @@ def _cmd_grasp_check(args: argparse.Namespace) -> int:
         print(f"{r.task} [{r.grasp_mode}] {r.duration_s:g} s of strikes at {r.rate_hz:g} Hz: hold ratio "
               f"{r.hold_ratio}, max drift {r.max_drift_mm} mm, hits {r.hits} of {r.strikes} strikes "
               f"({r.single_hit_strikes} with exactly one), impact speed {r.impact_speed_range} m/s")
+    return 0
+
+
+def _positive(own: dict, key: str, value) -> float:
+    """A positive number from a command's own option, or one clear error naming the key."""
+    from dexdrummer.config import ConfigError
+
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{key} must be a number, not {value!r}") from None
+    if not x > 0:
+        raise ConfigError(f"{key} must be positive, not {value!r}")
+    return x
+
+
+def _cmd_grasp_synth(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from dexdrummer.config import ConfigError, compose
+    from dexdrummer.envs import grasp_synth, grasp_trials
+    from dexdrummer.envs.torchrl_env import load_task_config
+    from dexdrummer.planning.finger_stroke import FingerStrokeParams
+
+    own, hydra = _split_own(args.overrides, ("out", "n_starts", "seed", "top"))
+    cfg = load_task_config(hydra)
+    out = Path(own.get("out", "conf/grasps/synthesised.yaml"))
+    if out.is_dir():
+        raise ConfigError(f"out={out} is a directory: give the grasp file's path")
+    try:
+        n_starts, seed, top = int(own.get("n_starts", 48)), int(own.get("seed", 0)), int(own.get("top", 12))
+    except ValueError:
+        raise ConfigError("n_starts, seed and top must be integers") from None
+    if n_starts < 1 or top < 1:
+        raise ConfigError("n_starts and top must be at least 1")
+    model = grasp_synth.GripModel(timestep=cfg.physics_timestep)
+    print(f"searching from {n_starts} starts (seed {seed}) ...", file=sys.stderr)
+    candidates = grasp_synth.synthesise(n_starts=n_starts, seed=seed, model=model)
+    stroke = FingerStrokeParams(**dict(compose([]).planner.fingers))
+    ranked = grasp_trials.rank(candidates, model, top=top, stroke=stroke,
+                               progress=lambda k, n: print(f"trial {k}/{n}", file=sys.stderr))
+    best, trial = ranked[0]
+    note = (f"Written by `dexdrummer grasp-synth n_starts={n_starts} seed={seed} top={top}` (task {cfg.name}, "
+            f"physics step {cfg.physics_timestep * 1000:g} ms): the best of {len(ranked)} candidates by trial score "
+            f"{trial.score:.1f}.")
+    text = grasp_trials.grasp_yaml(best, trial, grasp_trials.DEFAULT_SQUEEZE, note)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(text)
+    if args.json:
+        print(json.dumps([{"seed": c.seed, "cost": round(c.cost, 4), "gaps_mm": c.gaps_mm, **t.to_dict()}
+                          for c, t in ranked]))
+    else:
+        for c, t in ranked:
+            print(f"start {c.seed:3d}: score {t.score:6.1f}, fingers {','.join(t.settled_fingers) or '-'}, wrist hold "
+                  f"{t.arm_hold} ({t.arm_drift_mm} mm), finger hold {t.finger_hold} ({t.finger_drift_mm} mm, "
+                  f"tip {t.finger_tip_p2p_mm} mm)")
+        print(f"wrote {out}")
     return 0
 
 
@@ -421,6 +499,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = add("render-scene", _cmd_render_scene, "render the stage to a PNG (task=NAME out=FILE.png [camera=a,b])")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
+
+    p = add("grasp-synth", _cmd_grasp_synth,
+            "search a matched grip and rank it by simulated trials (out=conf/grasps/NAME.yaml [n_starts=48] [seed=0])")
+    p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
+    p.add_argument("--json", action="store_true")
 
     p = add("grasp-check", _cmd_grasp_check,
             "hold ratio and drift through scripted strikes (task=NAME [grasp_mode=reactive,fixed] [duration_s=20])")

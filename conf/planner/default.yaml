@@ -20,3 +20,10 @@ arm:
   max_iter: 1000
   tolerance: 1.0e-6     # IPOPT's optimality tolerance ...
   acceptable_tolerance: 1.0e-4  # ... and the looser one it may stop at after three iterations within it
+fingers:                # finger strokes (dexdrummer/planning/finger_stroke.py): the arm still, the stick
+                        # pivoting about the thumb-index fulcrum
+  back_rad: 0.3         # middle, ring and little flexion added at a strike (they press the butt side in)
+  index_rad: 0.1        # index flexion added at the top (the lever's other side, for the upstroke)
+  thumb_rad: 0.0        # thumb flexion added at a strike
+  max_stroke_s: 0.5     # in longer gaps the stick waits at the top
+  lead_s: 0.03          # the press leads the strike by this much (the finger servos' lag)

@@ -81,8 +81,8 @@ def load_grasp(name: str = "matched") -> GraspSpec:
         raise ConfigError(f"{path}: squeeze must be 'relock' or 'torque', not {squeeze!r}")
     torque = data.get("squeeze_torque")
     if torque is not None and (len(torque) != 5 or not all(0.0 < float(t) <= MAX_SQUEEZE_TORQUE for t in torque)):
-        raise ConfigError(f"{path}: squeeze_torque must be five torques in (0, {MAX_SQUEEZE_TORQUE}] N m "
-                          "(thumb, index, middle, ring, little)")
+        raise ConfigError(f"{path}: squeeze_torque must be five torques in (0, {MAX_SQUEEZE_TORQUE}] N m, the "
+                          "DG-5F's rated torque (thumb, index, middle, ring, little)")
     if float(data.get("flex_force", 1.0)) > dg5f.STALL_TORQUE:
         raise ConfigError(f"{path}: flex_force above the DG-5F's stall torque ({dg5f.STALL_TORQUE} N m)")
     return GraspSpec(squeeze=squeeze, hand_qpos=np.array([float(q[n]) for n in dg5f.JOINT_NAMES]),

@@ -107,6 +107,96 @@ def check_grasp(cfg: TaskConfig, duration_s: float = 20.0, rate_hz: float = 2.0,
         settle_s=round(s.settle_s, 3), settle_move_mm=(s.settle_move_m * 1000).round(1).tolist(), wall_s=round(wall, 2))
 
 
+@dataclass
+class FingerStrokeReport:
+    """One rate of ``check_finger_strokes``: the arm still, the fingers striking."""
+
+    rate_hz: float
+    cycles: int
+    hits: int
+    single_hit_cycles: int
+    tip_peak_to_peak_mm: float  # the tip's travel along the piece's normal, after the first cycle
+    rotation_deg: float  # the stick's turn in the palm frame over a cycle, peak to peak
+    impact_speed_mean: float
+    hold_ratio: float
+    max_drift_mm: float
+    finger_contact_fraction: dict[str, float]  # share of PD samples with each finger touching
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+DEFAULT_FINGER_LIFT = 0.02  # m: the settled grasp's tip above the head; the press brings it down
+
+
+def check_finger_strokes(cfg: TaskConfig, rates_hz=(2.0, 4.0), duration_s: float = 20.0,
+                         lift: float = DEFAULT_FINGER_LIFT, stroke=None, hand: int = 0,
+                         seed: int = 0) -> list[FingerStrokeReport]:
+    """Finger strokes with the arm still: hand ``hand``'s arm holds the stick's settled tip ``lift``
+    above the piece nearest its start; its fingers strike at each rate for ``duration_s``
+    (``planning.finger_stroke``, added to the settled finger targets). Needs the reactive grasp
+    (the fixed grasp has no finger actions). Any other hand holds its starting pose."""
+    from dexdrummer.envs.models.dg5f import FINGER_NAMES
+    from dexdrummer.planning.finger_stroke import FingerStrokeParams, finger_offsets, periodic_profile
+
+    if cfg.grasp_mode != "reactive":
+        raise ValueError("finger strokes need task.grasp_mode=reactive (the fixed grasp has no finger actions)")
+    stroke = stroke or FingerStrokeParams()
+    reports = []
+    for rate in rates_hz:
+        run = replace(cfg, terminate_on_drop=False, lead_in_s=0.0, tail_s=0.0)
+        run = replace(run, tail_s=max(duration_s + RAMP_S + 0.1 - _song_length(run), 0.0))
+        env = make_composer_env(run, seed=seed)
+        env.reset()
+        task, physics = env.task, env.physics
+        piece = _nearest_piece(task, physics, hand)
+        still = plan_stroke(task, physics, hand, piece, lift=lift, press=0.0)
+        normal = np.asarray(task.layout.pieces[piece].normal)
+        start = task.settled.qpos[task._arm_joint_qadr]
+        hold = task.hold_action().reshape(task.n_hands, -1)
+        n_ramp, n_steps = int(round(RAMP_S / run.control_timestep)), int(round(duration_s / run.control_timestep))
+        task.set_stick_kit_contact(physics, False)
+        tip_h, held, drift, axis = [], [], [], []
+        for k in range(n_ramp + n_steps):
+            action = hold.copy()
+            q = start.copy()
+            q[hand] = start[hand] + (still.q_top - start[hand]) * min((k + 1) / n_ramp, 1.0)
+            action[:, :7] = task.normalise_arm(q)
+            if k >= n_ramp:
+                if not task.stick_kit_contact:
+                    task.set_stick_kit_contact(physics, True)
+                    task.contact_samples[:] = 0.0
+                    task.pd_samples = 0
+                # The stroke starts at the top: a quarter period before the first strike.
+                t = (k - n_ramp + 1) * run.control_timestep + 0.5 / rate + stroke.lead_s
+                fingers = task.settled.hand_targets.copy()
+                fingers[hand] += finger_offsets(periodic_profile(np.array([t]), rate), stroke)[0]
+                action[:, 7:] = task.normalise_hand(fingers)
+            env.step(action.reshape(-1))
+            if k >= n_ramp:
+                d = physics.data
+                tip_h.append(float(d.site_xpos[task._tip_site[hand]] @ normal))
+                held.append(bool(task.stick_held(physics)[hand]))
+                drift.append(float(task.fulcrum_drift(physics)[hand]))
+                axis.append(task._stick_in_palm(d)[hand, 3:].copy())
+        strike_t = RAMP_S + (np.arange(int(duration_s * rate)) + 0.5) / rate
+        mine = [x for x in task.played if x.hand == hand and x.piece == piece]
+        times = np.array([x.time_s for x in mine])
+        per = [int(np.sum(np.abs(times - s) < 0.5 / rate)) for s in strike_t]
+        first = int(round(1.0 / rate / run.control_timestep))  # the first cycle sets the stroke in
+        ax = np.array(axis[first:])
+        turn = np.degrees(np.arccos(np.clip(ax @ ax.mean(axis=0) / np.linalg.norm(ax.mean(axis=0)), -1, 1)))
+        fraction = task.finger_contact_fraction()[hand]
+        reports.append(FingerStrokeReport(
+            rate_hz=rate, cycles=len(strike_t), hits=len(mine), single_hit_cycles=int(sum(c == 1 for c in per)),
+            tip_peak_to_peak_mm=round(float(np.ptp(tip_h[first:]) * 1000), 1),
+            rotation_deg=round(float(2 * turn.max()), 2) if len(ax) else 0.0,
+            impact_speed_mean=round(float(np.mean([x.speed for x in mine])), 3) if mine else 0.0,
+            hold_ratio=round(float(np.mean(held)), 4), max_drift_mm=round(float(np.max(drift) * 1000), 2),
+            finger_contact_fraction={FINGER_NAMES[f + 1]: round(float(fraction[f]), 3) for f in range(5)}))
+    return reports
+
+
 def _song_length(cfg: TaskConfig) -> float:
     from dexdrummer.envs.task import build_score
     from dexdrummer.kit import load_kit_layout

@@ -239,18 +239,20 @@ def describe(model: GripModel, x: np.ndarray, t: SynthesisTargets, cost: float, 
 
 
 def synthesise(n_starts: int = 16, seed: int = 0, targets: SynthesisTargets = SynthesisTargets(),
-               max_nfev: int = 200, model: GripModel | None = None) -> list[Candidate]:
-    """Least squares from ``n_starts`` seeded random starts; the candidates, best cost first."""
+               max_nfev: int = 300, model: GripModel | None = None, starts=None) -> list[Candidate]:
+    """Least squares from ``n_starts`` seeded random starts (or only the start indices ``starts``,
+    to redo one search of many); the candidates, best cost first. Start ``k`` of ``seed`` is drawn
+    from its own generator, so it is the same start whatever else runs."""
     from scipy.optimize import least_squares
 
     model = model or GripModel()
     lo, hi = _bounds(model)
     out = []
-    for k in range(n_starts):
+    for k in (range(n_starts) if starts is None else starts):
         rng = np.random.default_rng([seed, k])
         x0 = _start(model, rng)
         sol = least_squares(lambda x: residuals(model, x, targets), x0, bounds=(lo, hi), max_nfev=max_nfev,
                             diff_step=1e-4, x_scale="jac")
         out.append(describe(model, sol.x, targets, float(sol.cost), seed=k))
-    # Ranked by cost; a cost tie (within 1e-9) keeps the start order, so rounding never reorders.
+    # Ranked by cost; costs equal to 1e-6 keep the start order, so last-bit rounding never reorders.
     return sorted(out, key=lambda c: (round(c.cost, 6), c.seed))

@@ -21,7 +21,6 @@ from dexdrummer.envs.models import dg5f
 from dexdrummer.planning.finger_stroke import FingerStrokeParams, finger_offsets, periodic_profile
 
 HELD_RADIUS = 0.02
-_FINGER_OF_GEOM = {}
 
 
 @dataclass
@@ -166,3 +165,47 @@ def run_trials(model: GripModel, candidate: Candidate, squeeze: dict | None = No
                        finger_hold=round(float(held_f.mean()), 3), finger_drift_mm=round(float(drift_f.max() * 1000), 2),
                        finger_tip_p2p_mm=round(float(np.ptp(tip[tail, 0]) * 1000), 1),
                        finger_contact_fraction=fraction)
+
+
+DEFAULT_SQUEEZE = dict(squeeze="torque")  # the GraspSpec defaults: 0.3 N m thumb and index, soft servos
+
+
+def rank(candidates: list[Candidate], model: GripModel, squeeze: dict | None = None, top: int = 8,
+         stroke: FingerStrokeParams = FingerStrokeParams(), progress=None) -> list[tuple[Candidate, TrialResult]]:
+    """Trials for the ``top`` candidates of the search (best cost first, those with every finger
+    touching first); the results, best trial score first (ties keep the search's order)."""
+    pool = sorted(candidates, key=lambda c: (not c.all_touch, round(c.cost, 6), c.seed))[:top]
+    out = []
+    for k, c in enumerate(pool):
+        out.append((c, run_trials(model, c, squeeze if squeeze is not None else DEFAULT_SQUEEZE, stroke=stroke)))
+        if progress is not None:
+            progress(k + 1, len(pool))
+    return sorted(out, key=lambda p: -round(p[1].score, 6))
+
+
+def grasp_yaml(candidate: Candidate, trial: TrialResult, squeeze: dict, note: str) -> str:
+    """The grasp file of a candidate, its search and trial figures as comments."""
+    lines = [f"# {note}",
+             f"# Search: cost {candidate.cost:.3f}, start {candidate.seed}; gaps to the shaft (mm): {candidate.gaps_mm};",
+             f"#   contacts along the stick from the fulcrum (mm, + toward the tip): {candidate.positions_mm};",
+             f"#   deepest link into the stick {candidate.worst_penetration_mm} mm.",
+             f"# Trials (grasp_trials.run_trials): settled fingers {trial.settled_fingers}, settle move "
+             f"{trial.settle_move_mm} mm;",
+             f"#   wrist strokes hold {trial.arm_hold}, drift {trial.arm_drift_mm} mm; finger strokes hold "
+             f"{trial.finger_hold}, drift {trial.finger_drift_mm} mm, tip {trial.finger_tip_p2p_mm} mm;",
+             f"#   finger contact fraction {trial.finger_contact_fraction}.",
+             "hand_qpos:            # rad, the DG-5F joints rj_dg_<finger>_<joint>"]
+    lines += [f'  "{n}": {v:.4f}' for n, v in zip(dg5f.JOINT_NAMES, candidate.hand_qpos)]
+    lines.append(f"fulcrum_in_palm: [{', '.join(f'{v:.5f}' for v in candidate.fulcrum_in_palm)}]   # m, palm frame")
+    lines.append(f"axis_in_palm: [{', '.join(f'{v:.5f}' for v in candidate.axis_in_palm)}]    # butt to tip, palm frame")
+    spec = spec_of(candidate, **squeeze)
+    lines.append(f"squeeze: {spec.squeeze}")
+    if spec.squeeze == "torque":
+        lines.append(f"squeeze_torque: [{', '.join(f'{t:g}' for t in spec.squeeze_torque)}]   # N m per flexion joint: "
+                     "thumb, index, middle, ring, little")
+        lines.append(f"flex_kp: {spec.flex_kp:g}          # N m/rad: soft, so the squeeze stays near its torque as the stick pivots")
+        lines.append(f"flex_kv: {spec.flex_kv:g}")
+        lines.append(f"flex_force: {spec.flex_force:g}        # N m, the flexion servos' limit (stall 2.0)")
+    else:
+        lines.append(f"squeeze_rad: {spec.squeeze_rad:g}")
+    return "\n".join(lines) + "\n"

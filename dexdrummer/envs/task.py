@@ -40,10 +40,11 @@ START_REACH = (0.57, 0.055, 0.615)  # forward, inward of the arm's base, height 
 START_HEIGHT = 0.12  # the stick tip starts this far above that point
 START_PITCH_DEG = 25.0  # and points down toward the kit by this much
 READY_Q = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.785])
-# Hand links whose contact with the stick is sensed: thumb tip, index middle and tip, then the tips of
-# the middle, ring and little fingers (SongTask._fingers maps them onto the five fingers).
-GRIP_LINKS = ("1_4", "2_3", "2_4", "3_4", "4_4", "5_4")
-_FINGER_LINK_A, _FINGER_LINK_B = [0, 1, 3, 4, 5], [0, 2, 3, 4, 5]  # GRIP_LINKS columns per finger
+# Hand links whose contact with the stick is sensed: the thumb's distal link (with its pad), then the
+# middle phalanx and distal link of each finger, which is where a wrapped finger meets the shaft
+# (SongTask._fingers maps them onto the five fingers; they are grouped by finger).
+GRIP_LINKS = ("1_4", "2_3", "2_4", "3_3", "3_4", "4_3", "4_4", "5_3", "5_4")
+_FINGER_FIRST_LINK = [0, 1, 3, 5, 7]  # where each finger's columns start in GRIP_LINKS
 
 
 def observation_dims(n_hands: int, lookahead: int) -> dict[str, int]:
@@ -209,6 +210,9 @@ class SongTask(composer.Task):
         assert np.all(np.diff(grip_adr.reshape(-1)) == 1)
         self._grip_slice = slice(int(grip_adr.min()), int(grip_adr.max()) + 1)
         self._grip_count = np.zeros(grip_adr.size)
+        # Per hand and finger, how many PD samples (10 ms) since the episode began found it touching.
+        self.contact_samples = np.zeros((self.n_hands, 5))
+        self.pd_samples = 0
         # The arms' joint speeds over the Panda's limits, the peak of each step's PD samples: MuJoCo
         # has no joint velocity limit, so the stage measures what a real Panda would refuse.
         self._inv_speed_limit = 1.0 / panda.DQ_MAX
@@ -453,6 +457,8 @@ class SongTask(composer.Task):
         self.dropped = np.zeros(self.n_hands, dtype=bool)
         self._grip_count[:] = 0.0
         self._speed_peak[:] = 0.0
+        self.contact_samples[:] = 0.0
+        self.pd_samples = 0
         mujoco.mj_forward(m.ptr, d.ptr)  # contacts of the restored state, for the grasp state
         self._update_grasp_state(physics)
         self._update_score_state(0.0)
@@ -551,6 +557,7 @@ class SongTask(composer.Task):
             frac = k / n if self.cfg.pd_interpolate else 1.0
             physics.data.ctrl[:] = self._cmd_prev + frac * (self._cmd_next - self._cmd_prev)
             self._sample_arm_speed(physics.data)  # at the PD updates, as control_step samples it
+            self._sample_contacts(physics.data)
         self._substep += 1
 
     def after_substep(self, physics, random_state):
@@ -585,6 +592,10 @@ class SongTask(composer.Task):
         self._update_grasp_state(physics)
         self._update_score_state(physics.data.time)
         self.dropped |= self._drift > self.cfg.drop_radius
+
+    def _sample_contacts(self, d) -> None:
+        self.contact_samples += self._fingers(d.sensordata[self._grip_slice] > 0)
+        self.pd_samples += 1
 
     def _sample_arm_speed(self, d) -> None:
         np.maximum(self._speed_peak, np.abs(d.qvel[self._arm_joint_dadr]) * self._inv_speed_limit,
@@ -626,6 +637,7 @@ class SongTask(composer.Task):
             # cheaper than every step.
             np.maximum(count, sensordata[grip], out=count)
             self._sample_arm_speed(d)
+            self._sample_contacts(d)
             for _ in range(pd):
                 step(m, d)
                 # The hot path: nothing touches a surface now and nothing did a step ago.
@@ -658,7 +670,11 @@ class SongTask(composer.Task):
     def _fingers(self, link_touch: np.ndarray) -> np.ndarray:
         """Per-link contact flags (GRIP_LINKS order, all hands) to (n_hands, 5) per finger."""
         t = link_touch.reshape(self.n_hands, len(GRIP_LINKS))
-        return t[:, _FINGER_LINK_A] | t[:, _FINGER_LINK_B]  # the index finger has two links
+        return np.logical_or.reduceat(t, _FINGER_FIRST_LINK, axis=1)
+
+    def finger_contact_fraction(self) -> np.ndarray:
+        """(n_hands, 5): the share of PD samples since the episode began with each finger touching."""
+        return self.contact_samples / max(self.pd_samples, 1)
 
     def stick_held(self, physics) -> np.ndarray:
         """(n_hands,) bool: whether each stick was held over the last control step."""

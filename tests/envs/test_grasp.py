@@ -41,3 +41,45 @@ def test_a_finer_physics_step_stiffens_the_pads_and_the_stick_creeps_less(uniman
     coarse_drift = max(check_grasp(unimanual_cfg, duration_s=10.0).max_drift_mm)
     fine_drift = max(check_grasp(fine, duration_s=10.0).max_drift_mm)
     assert fine_drift < 0.5 * coarse_drift
+
+
+def test_finger_strokes_strike_with_the_arm_still(unimanual_cfg):
+    from dexdrummer.envs.grasp_check import check_finger_strokes
+
+    (r,) = check_finger_strokes(replace(unimanual_cfg, grasp="five_finger"), rates_hz=(4.0,), duration_s=2.0)
+    d = r.to_dict()
+    assert set(d) == {"rate_hz", "cycles", "hits", "single_hit_cycles", "tip_peak_to_peak_mm", "rotation_deg",
+                      "impact_speed_mean", "hold_ratio", "max_drift_mm", "finger_contact_fraction"}
+    assert r.cycles == 8
+    assert r.single_hit_cycles >= 6 and r.impact_speed_mean > 0.1  # the fingers alone bring the tip down
+    assert r.hold_ratio > 0.9
+    assert set(r.finger_contact_fraction) == {"thumb", "index", "middle", "ring", "little"}
+    assert r.finger_contact_fraction["thumb"] > 0.9 and r.finger_contact_fraction["ring"] > 0.3
+
+
+def test_finger_strokes_need_the_reactive_grasp(unimanual_cfg):
+    from dexdrummer.envs.grasp_check import check_finger_strokes
+
+    with pytest.raises(ValueError, match="reactive"):
+        check_finger_strokes(replace(unimanual_cfg, grasp_mode="fixed"), duration_s=1.0)
+
+
+@pytest.mark.parametrize("args", [["mode=nosuch"], ["mode=fingers", "rate_hz=0"], ["mode=fingers", "duration_s=abc"]])
+def test_grasp_check_bad_options_are_one_line_and_exit_2(capsys, args):
+    from dexdrummer.cli import main
+
+    assert main(["grasp-check", "task=unimanual_exercise", *args]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("dexdrummer: error:")
+
+
+def test_grasp_synth_writes_a_grasp_file_the_stage_loads(tmp_path, capsys):
+    from dexdrummer.cli import main
+    from dexdrummer.envs.grasp import load_grasp
+
+    out = tmp_path / "g.yaml"
+    assert main(["grasp-synth", "n_starts=2", "top=1", f"out={out}"]) == 0
+    g = load_grasp(str(out))
+    assert g.squeeze == "torque" and g.hand_qpos.shape == (20,)
+    assert out.read_text().startswith("# Written by `dexdrummer grasp-synth n_starts=2 seed=0 top=1`")
+    assert main(["grasp-synth", f"out={tmp_path}"]) == 2  # a directory is not a grasp file

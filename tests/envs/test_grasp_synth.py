@@ -1,0 +1,95 @@
+"""Grasp synthesis and the five-finger grip it wrote (conf/grasps/five_finger.yaml)."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from dexdrummer.config import ConfigError
+from dexdrummer.envs import grasp as grasp_lib
+from dexdrummer.envs import grasp_synth, grasp_trials
+
+
+@pytest.fixture(scope="module")
+def model():
+    return grasp_synth.GripModel()
+
+
+def test_the_shipped_grip_touches_with_all_five_fingers_and_nothing_sinks_in(model):
+    g = grasp_lib.load_grasp("five_finger")
+    x = np.r_[g.hand_qpos, g.fulcrum_in_palm, 0.0, 0.0]
+    c = grasp_synth.describe(model, x, grasp_synth.SynthesisTargets(), cost=0.0, seed=0)
+    # describe() reads the axis from the angles: give it the file's axis instead.
+    model.set(g.hand_qpos, g.fulcrum_in_palm, g.axis_in_palm)
+    gaps = {}
+    for name, geoms in {"thumb": ["pad_1"], "index": ["geom_2_3"], "middle": ["geom_3_3", "geom_3_4"],
+                        "ring": ["geom_4_3", "geom_4_4"], "little": ["geom_5_3", "geom_5_4"]}.items():
+        gaps[name] = min(model.gap(model.geom[n])[0] for n in geoms)
+    assert all(-0.0011 < v < 0.0001 for v in gaps.values()), gaps  # each finger touches the shaft
+    worst = min(model.gap(gid, sg, distmax=0.01)[0] for gid in model.geom.values() for sg in model.stick_geoms)
+    assert worst > -0.0011  # no link more than 1 mm into the stick
+    assert c.hand_qpos.shape == (20,)
+
+
+def test_the_shipped_grip_is_the_search_s_result_from_its_start(model):
+    """Deterministic from a seed: redoing start 61 of seed 1 gives the grasp file (to the file's
+    four decimals and the optimiser's tolerance, not the last bit)."""
+    c = grasp_synth.synthesise(seed=1, starts=[61], model=model)[0]
+    g = grasp_lib.load_grasp("five_finger")
+    assert np.abs(c.hand_qpos - g.hand_qpos).max() < 2e-3
+    assert np.abs(c.fulcrum_in_palm - g.fulcrum_in_palm).max() < 1e-4
+    assert c.all_touch and c.worst_penetration_mm <= 1.0
+
+
+def test_a_small_search_meets_its_constraints_or_reports_the_gap(model):
+    cands = grasp_synth.synthesise(n_starts=3, seed=0, max_nfev=40, model=model)
+    assert [round(c.cost, 6) for c in cands] == sorted(round(c.cost, 6) for c in cands)
+    best = cands[0]
+    # The fulcrum contacts sit at the stick's fulcrum, the back fingers on the butt side.
+    assert abs(best.positions_mm["thumb"]) < 25 and abs(best.positions_mm["index"]) < 25
+    assert all(best.positions_mm[f] < 0 for f in ("middle", "ring"))
+    assert np.isclose(np.linalg.norm(best.axis_in_palm), 1.0)
+    lo, hi = model.lo, model.hi
+    assert np.all(best.hand_qpos >= lo - 1e-9) and np.all(best.hand_qpos <= hi + 1e-9)
+
+
+def test_the_grip_settles_on_the_stage_with_every_finger_on_the_stick(unimanual_cfg):
+    from dexdrummer.envs.composer_env import make_composer_env
+
+    env = make_composer_env(replace(unimanual_cfg, grasp="five_finger"), seed=0)
+    env.reset()
+    task = env.task
+    assert task.finger_contacts(env.physics)[0].tolist() == [True] * 5
+    assert task.settled.settle_move_m[0] < 0.005
+    # The squeeze is a torque, not a servo error of milliradians: at rest no flexion servo pulls
+    # the fingers open or presses harder than its set torque allows, and the fulcrum's thumb and
+    # index flexions press with most of theirs (the stick re-seats after the re-reference, so the
+    # back fingers share the load unevenly).
+    import mujoco
+
+    mujoco.mj_forward(env.physics.model.ptr, env.physics.data.ptr)
+    force = env.physics.data.actuator_force[task._hand_act[0]]
+    want = grasp_lib.squeeze_torques(task.grasp_spec)
+    flex = grasp_lib.FLEX_MASK
+    assert np.all(force[flex] > -0.05) and np.all(force[flex] < want[flex] + 0.1)
+    fulcrum = [grasp_lib.dg5f.JOINT_NAMES.index(n) for n in ("1_3", "1_4", "2_2", "2_3")]
+    assert force[fulcrum].mean() > 0.6 * want[fulcrum].mean()
+
+
+def test_trials_rank_a_grip_that_holds_above_one_that_does_not(model):
+    good = grasp_lib.load_grasp("five_finger")
+    held = grasp_synth.Candidate(good.hand_qpos, good.fulcrum_in_palm, good.axis_in_palm, cost=0.0)
+    opened = grasp_synth.Candidate(np.where(grasp_lib.FLEX_MASK, 0.0, good.hand_qpos), good.fulcrum_in_palm,
+                                   good.axis_in_palm, cost=0.0)
+    a = grasp_trials.run_trials(model, held, grasp_trials.DEFAULT_SQUEEZE, duration_s=1.0)
+    b = grasp_trials.run_trials(model, opened, grasp_trials.DEFAULT_SQUEEZE, duration_s=1.0)
+    assert a.arm_hold == 1.0 and len(a.settled_fingers) == 5
+    assert b.arm_hold < 0.5 and a.score > b.score
+
+
+def test_a_squeeze_beyond_the_rated_torque_is_a_config_error(tmp_path):
+    text = (grasp_lib.CONF_DIR / "five_finger.yaml").read_text()
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text.replace("squeeze_torque: [0.3, 0.3,", "squeeze_torque: [0.9, 0.3,"))
+    with pytest.raises(ConfigError, match="rated"):
+        grasp_lib.load_grasp(str(bad))

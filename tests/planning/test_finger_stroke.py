@@ -1,0 +1,44 @@
+"""The finger stroke primitive: press profiles and the joints they move."""
+
+import numpy as np
+import pytest
+
+from dexdrummer.envs.models.dg5f import JOINT_NAMES
+from dexdrummer.planning.finger_stroke import FingerStrokeParams, finger_offsets, periodic_profile, score_profile
+
+
+def test_periodic_profile_presses_at_each_strike_and_releases_between():
+    rate = 4.0
+    strikes = np.arange(1, 9) / rate
+    assert np.allclose(periodic_profile(strikes, rate), 1.0)
+    assert np.allclose(periodic_profile(strikes - 0.5 / rate, rate), 0.0, atol=1e-12)
+    # It reverses sharply at a strike: the same value just before and just after.
+    assert periodic_profile(np.array([0.25 - 1e-3]), rate) == pytest.approx(periodic_profile(np.array([0.25 + 1e-3]), rate))
+
+
+def test_score_profile_waits_at_the_top_through_long_gaps():
+    hits = np.array([1.0, 1.25, 3.0])
+    t = np.array([1.0, 1.125, 1.25, 2.0, 2.5, 3.0, 4.0])
+    s = score_profile(t, hits, max_stroke_s=0.5)
+    assert s[0] == pytest.approx(1.0) and s[2] == pytest.approx(1.0) and s[5] == pytest.approx(1.0)
+    assert s[1] == pytest.approx(0.0, abs=1e-12)  # half-way between two close strikes: the top
+    assert s[3] == 0.0 and s[6] == 0.0  # a long gap and after the last strike: held at the top
+    assert 0.0 < score_profile(np.array([2.9]), hits, 0.5)[0] < 1.0  # coming down for the strike at 3 s
+
+
+def test_offsets_press_the_back_fingers_at_a_strike_and_the_index_at_the_top():
+    p = FingerStrokeParams(back_rad=0.3, index_rad=0.1, thumb_rad=0.0)
+    strike, top = finger_offsets(np.array([1.0, 0.0]), p)
+    for name in ("3_2", "3_3", "3_4", "4_2", "5_4"):
+        assert strike[JOINT_NAMES.index(name)] == pytest.approx(0.3) and top[JOINT_NAMES.index(name)] == 0.0
+    for name in ("2_2", "2_3"):
+        assert top[JOINT_NAMES.index(name)] == pytest.approx(0.1) and strike[JOINT_NAMES.index(name)] == 0.0
+    for name in ("1_1", "1_2", "2_1", "3_1", "4_1", "5_1"):  # the positioning joints stay put
+        assert strike[JOINT_NAMES.index(name)] == 0.0 and top[JOINT_NAMES.index(name)] == 0.0
+
+
+def test_impossible_stroke_parameters_are_refused():
+    with pytest.raises(ValueError, match="back_rad"):
+        FingerStrokeParams(back_rad=2.0)
+    with pytest.raises(ValueError, match="max_stroke_s"):
+        FingerStrokeParams(max_stroke_s=0.0)
