@@ -91,6 +91,63 @@ def open_loop(task, arm_plan):
     return act
 
 
+def finger_loop(task, physics, params):
+    """The action function of finger strokes alone (``planner.stroke=fingers``): each arm holds
+    its stick's settled tip ``params.lift`` above the one piece its hand plays, and the fingers
+    strike at the hand's hit times (``planning.finger_stroke``) around the settled grasp."""
+    import torch
+
+    from dexdrummer.config import ConfigError
+    from dexdrummer.envs.scripted import plan_stroke
+    from dexdrummer.planning.finger_stroke import finger_offsets, score_profile
+
+    if task.cfg.grasp_mode != "reactive":
+        raise ConfigError("planner.stroke=fingers needs the reactive grasp (grasp=reactive)")
+    hand_of = np.asarray(task.hands_of_hits.hand_of_hit)
+    hold = task.hold_action().reshape(task.n_hands, -1)
+    dt, n = task.cfg.control_timestep, task.n_steps
+    t = (np.arange(1, n + 1)) * dt + params.lead_s
+    arm = np.zeros((task.n_hands, 7))
+    fingers = np.repeat(task.settled.hand_targets[:, None], n, axis=1)
+    start = task.settled.qpos[task._arm_joint_qadr]
+    for h in range(task.n_hands):
+        mine = [hit for hit, owner in zip(task.score.hits, hand_of) if owner == h]
+        pieces = sorted({hit.piece for hit in mine})
+        if len(pieces) > 1:
+            raise ConfigError(f"planner.stroke=fingers plays one piece per hand; the {('right', 'left')[h]} hand "
+                              f"has {', '.join(pieces)}")
+        if not pieces:
+            arm[h] = start[h]
+            continue
+        arm[h] = plan_stroke(task, physics, h, pieces[0], lift=params.lift, press=0.0).q_top
+        profile = score_profile(t, np.array([hit.time_s for hit in mine]), params.max_stroke_s)
+        fingers[h] += finger_offsets(profile, params)
+    ramp = max(int(round(0.3 / dt)), 1)  # the lead-in brings the arm over the piece
+
+    def act(td, k: int):
+        action = hold.copy()
+        a = min(k / ramp, 1.0)
+        action[:, :7] = task.normalise_arm(start + a * (arm - start))
+        action[:, 7:] = task.normalise_hand(fingers[:, min(k, n) - 1])
+        td["action"] = torch.as_tensor(action.reshape(-1), dtype=torch.float32)
+        return td
+
+    return act
+
+
+def finger_params(cfg):
+    """``FingerStrokeParams`` from a composed config's ``planner.fingers``."""
+    from omegaconf import OmegaConf
+
+    from dexdrummer.config import ConfigError
+    from dexdrummer.planning.finger_stroke import FingerStrokeParams
+
+    try:
+        return FingerStrokeParams(**OmegaConf.to_container(cfg.planner.fingers, resolve=True))
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"planner.fingers: {exc}") from None
+
+
 def perform(env, act, video: bool = False, progress: bool = True) -> dict:
     """One episode with ``act(td, k)`` setting the action of step ``k`` (from 1); returns what
     was recorded: tip errors, arm energy, held flags, reward terms and (``video``) frames."""
@@ -202,6 +259,12 @@ def play(cfg) -> dict:
 
     task_cfg = task_config_from(cfg)
     costs = arm_costs(cfg)  # a bad planner config fails here, before anything is written
+    stroke = cfg.planner.get("stroke", "arm") if cfg.get("planner") is not None else "arm"
+    if stroke not in ("arm", "fingers"):
+        from dexdrummer.config import ConfigError
+
+        raise ConfigError(f"planner.stroke must be 'arm' or 'fingers', not {stroke!r}")
+    fingers = finger_params(cfg) if stroke == "fingers" else None
     t0 = time.perf_counter()
     reward = OmegaConf.to_container(cfg.reward, resolve=True) if cfg.get("reward") is not None else None
     env = make_env(task_cfg, seed=int(cfg.get("seed", 0)), reward=reward)  # a bad song or config fails here
@@ -211,9 +274,12 @@ def play(cfg) -> dict:
     task = env.base_env.task
     log.info("planning %s: %d hits over %.1f s, %d hands", task.score.name, len(task.score), task.episode_s,
              task.n_hands)
-    arm_plan = arm_plan_for(task, env.base_env.physics, costs)
+    if fingers is not None:
+        act = finger_loop(task, env.base_env.physics, fingers)
+    else:
+        act = open_loop(task, arm_plan_for(task, env.base_env.physics, costs))
     plan_s = time.perf_counter() - t0
-    record = perform(env, open_loop(task, arm_plan), video=bool(cfg.get("video", True)),
+    record = perform(env, act, video=bool(cfg.get("video", True)),
                      progress=bool(cfg.get("progress", True)))
     metrics, match = performance_metrics(task, record)
     metrics.update({"dropped_by_planner": task.hands_of_hits.dropped_by_piece, "plan_s": plan_s,

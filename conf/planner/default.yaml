@@ -1,4 +1,6 @@
 # The planner (dexdrummer/planning/): stick motion primitives and the CasADi arm optimiser.
+stroke: arm             # arm: the arm strokes, the grasp held; fingers: the arm still above the piece, the
+                        # fingers strike (planning/finger_stroke.py; each hand must play one piece)
 primitives:
   lift_per_s: 0.25      # the stick rises this much (m) per second between two strokes of a hand ...
   min_lift: 0.03        # ... at least this much ...
@@ -26,4 +28,6 @@ fingers:                # finger strokes (dexdrummer/planning/finger_stroke.py):
   index_rad: 0.1        # index flexion added at the top (the lever's other side, for the upstroke)
   thumb_rad: 0.0        # thumb flexion added at a strike
   max_stroke_s: 0.5     # in longer gaps the stick waits at the top
-  lead_s: 0.03          # the press leads the strike by this much (the finger servos' lag)
+  lead_s: -0.05         # the press leads the strike by this much; negative: the head meets the tip before
+                        # the full press (measured on exercise_240: +0.03 played 85 ms early, F1 0)
+  lift: 0.02            # with stroke=fingers, the settled grasp's tip this far (m) above the piece

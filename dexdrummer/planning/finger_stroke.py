@@ -30,6 +30,7 @@ class FingerStrokeParams:
     thumb_rad: float = 0.0  # thumb flexion added at a strike
     max_stroke_s: float = 0.5  # in longer gaps the stick waits at the top
     lead_s: float = 0.03  # the press leads the strike by this much (the finger servos' lag)
+    lift: float = 0.02  # m: where the arm holds the settled grasp's tip above the piece
 
     def __post_init__(self):
         for name in ("back_rad", "index_rad", "thumb_rad"):
