@@ -209,9 +209,9 @@ def _cmd_grasp_check(args: argparse.Namespace) -> int:
     cfg = load_task_config(hydra)
     if mode == "fingers":
         from dexdrummer.config import compose
-        from dexdrummer.planning.finger_stroke import FingerStrokeParams
+        from dexdrummer.play import finger_params
 
-        stroke = FingerStrokeParams(**dict(compose([]).planner.fingers))
+        stroke = finger_params(compose(hydra))
         rates = [_positive(own, "rate_hz", r) for r in own.get("rate_hz", "2,4").split(",")]
         reports = check_finger_strokes(replace(cfg, grasp_mode="reactive"), rates_hz=rates,
                                        duration_s=_positive(own, "duration_s", own.get("duration_s", 20.0)),
@@ -258,7 +258,7 @@ def _cmd_grasp_synth(args: argparse.Namespace) -> int:
     from dexdrummer.config import ConfigError, compose
     from dexdrummer.envs import grasp_synth, grasp_trials
     from dexdrummer.envs.torchrl_env import load_task_config
-    from dexdrummer.planning.finger_stroke import FingerStrokeParams
+    from dexdrummer.play import finger_params
 
     own, hydra = _split_own(args.overrides, ("out", "n_starts", "seed", "top"))
     cfg = load_task_config(hydra)
@@ -274,7 +274,7 @@ def _cmd_grasp_synth(args: argparse.Namespace) -> int:
     model = grasp_synth.GripModel(timestep=cfg.physics_timestep)
     print(f"searching from {n_starts} starts (seed {seed}) ...", file=sys.stderr)
     candidates = grasp_synth.synthesise(n_starts=n_starts, seed=seed, model=model)
-    stroke = FingerStrokeParams(**dict(compose([]).planner.fingers))
+    stroke = finger_params(compose(hydra))
     ranked = grasp_trials.rank(candidates, model, top=top, stroke=stroke,
                                progress=lambda k, n: print(f"trial {k}/{n}", file=sys.stderr))
     best, trial = ranked[0]

@@ -137,15 +137,13 @@ def finger_loop(task, physics, params):
 
 def finger_params(cfg):
     """``FingerStrokeParams`` from a composed config's ``planner.fingers``."""
-    from omegaconf import OmegaConf
-
     from dexdrummer.config import ConfigError
-    from dexdrummer.planning.finger_stroke import FingerStrokeParams
+    from dexdrummer.planning.finger_stroke import params_from_config
 
     try:
-        return FingerStrokeParams(**OmegaConf.to_container(cfg.planner.fingers, resolve=True))
-    except (TypeError, ValueError) as exc:
-        raise ConfigError(f"planner.fingers: {exc}") from None
+        return params_from_config(cfg.planner.get("fingers"))
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
 
 
 def perform(env, act, video: bool = False, progress: bool = True) -> dict:

@@ -23,11 +23,16 @@ arm:
   tolerance: 1.0e-6     # IPOPT's optimality tolerance ...
   acceptable_tolerance: 1.0e-4  # ... and the looser one it may stop at after three iterations within it
 fingers:                # finger strokes (dexdrummer/planning/finger_stroke.py): the arm still, the stick
-                        # pivoting about the thumb-index fulcrum
-  back_rad: 0.3         # middle, ring and little flexion added at a strike (they press the butt side in)
-  index_rad: 0.1        # index flexion added at the top (the lever's other side, for the upstroke)
-  thumb_rad: 0.0        # thumb flexion added at a strike
+                        # seesawing about the thumb-index pinch
+  # rad added to each finger's flexion joints at a strike (the downstroke) and at the top (the
+  # upstroke), for conf/grasps/five_finger.yaml: its middle finger presses the butt side down, its
+  # index (tip side of the thumb) and ring (extending) bring it back up. Measured with the arm still
+  # (`grasp-check mode=fingers task.grasp=five_finger`, 20 s): 40 of 40 strikes at 2 Hz, 80 of 80 at
+  # 4 Hz, one hit each, held 1.0. Other grips need their own (the signs depend on where each finger
+  # meets the shaft).
+  strike: {thumb: 0.0, index: 0.0, middle: 0.12, ring: 0.0, little: 0.0}
+  top: {thumb: 0.0, index: 0.15, middle: 0.0, ring: -0.2, little: 0.0}
   max_stroke_s: 0.5     # in longer gaps the stick waits at the top
-  lead_s: -0.05         # the press leads the strike by this much; negative: the head meets the tip before
-                        # the full press (measured on exercise_240: +0.03 played 85 ms early, F1 0)
+  lead_s: 0.0           # the press leads the strike by this much (exercise_240 with the stroke above: F1
+                        # 1.0 at 0 and -0.01 s, 0.95 at +0.01 and -0.03, 0.75 at +0.03)
   lift: 0.02            # with stroke=fingers, the settled grasp's tip this far (m) above the piece

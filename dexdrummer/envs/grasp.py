@@ -37,8 +37,8 @@ class GraspSpec:
     relock_kp: float = 50.0
     relock_force_scale: float = 1.5
     squeeze_torque: tuple[float, ...] = (0.3, 0.3, 0.2, 0.2, 0.15)
-    flex_kp: float = 5.0
-    flex_kv: float = 0.05
+    flex_kp: float | tuple[float, ...] = 5.0  # N m/rad, one for all fingers or one per finger
+    flex_kv: float = 0.01  # s: the flexion servos' damping over stiffness
     flex_force: float = 1.0
     close_s: float = 0.6
     settle_max_s: float = 1.5
@@ -85,6 +85,9 @@ def load_grasp(name: str = "matched") -> GraspSpec:
                           "DG-5F's rated torque (thumb, index, middle, ring, little)")
     if float(data.get("flex_force", 1.0)) > dg5f.STALL_TORQUE:
         raise ConfigError(f"{path}: flex_force above the DG-5F's stall torque ({dg5f.STALL_TORQUE} N m)")
+    kp = data.get("flex_kp", 5.0)
+    if isinstance(kp, list) and len(kp) != 5:
+        raise ConfigError(f"{path}: flex_kp must be one stiffness or five (thumb, index, middle, ring, little)")
     return GraspSpec(squeeze=squeeze, hand_qpos=np.array([float(q[n]) for n in dg5f.JOINT_NAMES]),
                      fulcrum_in_palm=np.asarray(data.pop("fulcrum_in_palm"), float),
                      axis_in_palm=np.asarray(data.pop("axis_in_palm"), float), name=path.stem,
@@ -101,6 +104,28 @@ def squeeze_torques(spec: GraspSpec) -> np.ndarray:
     """(20,) the set squeeze torque of each joint: the finger's on its flexions, 0 elsewhere."""
     per_finger = np.asarray(spec.squeeze_torque, float)
     return np.where(FLEX_MASK, per_finger[FINGER_OF_JOINT - 1], 0.0)
+
+
+def flex_stiffness(spec: GraspSpec) -> np.ndarray:
+    """(20,) the torque squeeze's flexion servo stiffness per joint (N m/rad)."""
+    per_finger = np.broadcast_to(np.asarray(spec.flex_kp, float), (5,))
+    return per_finger[FINGER_OF_JOINT - 1]
+
+
+def set_torque_squeeze_servos(model, actuators: np.ndarray, spec: GraspSpec) -> None:
+    """Gives the flexion servos of one hand (``actuators`` in JOINT_NAMES order) the torque
+    squeeze's gains and force limit, in a MuJoCo model (``mjModel``)."""
+    kp = flex_stiffness(spec)
+    for k in np.flatnonzero(FLEX_MASK):
+        a = actuators[k]
+        model.actuator_gainprm[a, 0] = kp[k]
+        model.actuator_biasprm[a, 1:3] = (-kp[k], -kp[k] * spec.flex_kv)
+        model.actuator_forcerange[a] = (-spec.flex_force, spec.flex_force)
+
+
+def torque_squeeze_targets(q: np.ndarray, spec: GraspSpec) -> np.ndarray:
+    """(20,) servo targets that press each flexion joint at ``q`` with its set torque."""
+    return np.asarray(q) + squeeze_torques(spec) / flex_stiffness(spec)
 
 
 @dataclass

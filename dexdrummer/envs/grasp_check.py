@@ -131,7 +131,7 @@ DEFAULT_FINGER_LIFT = 0.02  # m: the settled grasp's tip above the head; the pre
 
 def check_finger_strokes(cfg: TaskConfig, rates_hz=(2.0, 4.0), duration_s: float = 20.0,
                          lift: float = DEFAULT_FINGER_LIFT, stroke=None, hand: int = 0,
-                         seed: int = 0) -> list[FingerStrokeReport]:
+                         seed: int = 0, record=None) -> list[FingerStrokeReport]:
     """Finger strokes with the arm still: hand ``hand``'s arm holds the stick's settled tip ``lift``
     above the piece nearest its start; its fingers strike at each rate for ``duration_s``
     (``planning.finger_stroke``, added to the settled finger targets). Needs the reactive grasp
@@ -173,6 +173,8 @@ def check_finger_strokes(cfg: TaskConfig, rates_hz=(2.0, 4.0), duration_s: float
                 fingers[hand] += finger_offsets(periodic_profile(np.array([t]), rate), stroke)[0]
                 action[:, 7:] = task.normalise_hand(fingers)
             env.step(action.reshape(-1))
+            if record is not None:
+                record(rate, k, env)
             if k >= n_ramp:
                 d = physics.data
                 tip_h.append(float(d.site_xpos[task._tip_site[hand]] @ normal))

@@ -85,11 +85,8 @@ def settle(model: GripModel, spec: grasp_lib.GraspSpec) -> np.ndarray:
     flex = grasp_lib.FLEX_MASK
     acts = model.hand_act
     if spec.squeeze == "torque":
-        for a in acts[flex]:
-            m.actuator_gainprm[a, 0] = spec.flex_kp
-            m.actuator_biasprm[a, 1:3] = (-spec.flex_kp, -spec.flex_kv)
-            m.actuator_forcerange[a] = (-spec.flex_force, spec.flex_force)
-        d.ctrl[acts] = spec.hand_qpos + grasp_lib.squeeze_torques(spec) / spec.flex_kp
+        grasp_lib.set_torque_squeeze_servos(m, acts, spec)
+        d.ctrl[acts] = grasp_lib.torque_squeeze_targets(spec.hand_qpos, spec)
     else:
         d.ctrl[acts] = np.where(flex, spec.hand_qpos + spec.squeeze_rad, spec.hand_qpos)
     model.set(spec.hand_qpos, spec.fulcrum_in_palm, spec.axis_in_palm)
@@ -107,7 +104,7 @@ def settle(model: GripModel, spec: grasp_lib.GraspSpec) -> np.ndarray:
         mujoco.mj_step(m, d)
     q = d.qpos[model.hand_qadr]
     if spec.squeeze == "torque":
-        d.ctrl[acts] = np.where(flex, q + grasp_lib.squeeze_torques(spec) / spec.flex_kp, d.ctrl[acts])
+        d.ctrl[acts] = np.where(flex, grasp_lib.torque_squeeze_targets(q, spec), d.ctrl[acts])
     else:
         tau = d.actuator_force[acts].copy()
         for a in acts[flex]:
@@ -167,7 +164,11 @@ def run_trials(model: GripModel, candidate: Candidate, squeeze: dict | None = No
                        finger_contact_fraction=fraction)
 
 
-DEFAULT_SQUEEZE = dict(squeeze="torque")  # the GraspSpec defaults: 0.3 N m thumb and index, soft servos
+# The squeeze of a synthesised grip: the GraspSpec's set torques (0.3 N m on thumb and index), soft
+# servos on the pinch (5 N m/rad, so it stays near its torque as the stick turns) and stiff ones on
+# the back fingers (40 N m/rad), which drive the finger strokes: with 5 they followed a 2 Hz stroke
+# too slowly to lift the tip off the head (tip 5-24 mm peak to peak, no hits).
+DEFAULT_SQUEEZE = dict(squeeze="torque", flex_kp=(5.0, 5.0, 40.0, 40.0, 40.0))
 
 
 def rank(candidates: list[Candidate], model: GripModel, squeeze: dict | None = None, top: int = 8,
@@ -203,7 +204,9 @@ def grasp_yaml(candidate: Candidate, trial: TrialResult, squeeze: dict, note: st
     if spec.squeeze == "torque":
         lines.append(f"squeeze_torque: [{', '.join(f'{t:g}' for t in spec.squeeze_torque)}]   # N m per flexion joint: "
                      "thumb, index, middle, ring, little")
-        lines.append(f"flex_kp: {spec.flex_kp:g}          # N m/rad: soft, so the squeeze stays near its torque as the stick pivots")
+        kp = np.broadcast_to(np.asarray(spec.flex_kp, float), (5,))
+        lines.append(f"flex_kp: [{', '.join(f'{k:g}' for k in kp)}]   # N m/rad per finger: soft on the pinch, so its squeeze "
+                     "stays near its torque as the stick pivots")
         lines.append(f"flex_kv: {spec.flex_kv:g}")
         lines.append(f"flex_force: {spec.flex_force:g}        # N m, the flexion servos' limit (stall 2.0)")
     else:

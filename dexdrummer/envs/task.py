@@ -277,11 +277,8 @@ class SongTask(composer.Task):
             d.ctrl[self._arm_act[h]] = q_arm[h]
             d.qpos[self._hand_joint_qadr[h]] = spec.hand_qpos
             if spec.squeeze == "torque":
-                for a in self._hand_act[h][flex]:
-                    m.actuator_gainprm[a, 0] = spec.flex_kp
-                    m.actuator_biasprm[a, 1:3] = (-spec.flex_kp, -spec.flex_kv)
-                    m.actuator_forcerange[a] = (-spec.flex_force, spec.flex_force)
-                d.ctrl[self._hand_act[h]] = spec.hand_qpos + grasp_lib.squeeze_torques(spec) / spec.flex_kp
+                grasp_lib.set_torque_squeeze_servos(m, self._hand_act[h], spec)
+                d.ctrl[self._hand_act[h]] = grasp_lib.torque_squeeze_targets(spec.hand_qpos, spec)
             else:
                 d.ctrl[self._hand_act[h]] = np.where(flex, spec.hand_qpos + spec.squeeze_rad, spec.hand_qpos)
         mujoco.mj_kinematics(m.ptr, d.ptr)
@@ -313,8 +310,7 @@ class SongTask(composer.Task):
             if spec_of[h].squeeze == "torque":
                 # Each flexion target torque / kp past where its joint came to rest: the settled
                 # squeeze is the set torque, not what the closing happened to leave.
-                targets[h] = np.where(flex, q + grasp_lib.squeeze_torques(spec_of[h]) / spec_of[h].flex_kp,
-                                      d.ctrl[acts])
+                targets[h] = np.where(flex, grasp_lib.torque_squeeze_targets(q, spec_of[h]), d.ctrl[acts])
             else:
                 # Relock: stiff flexion servos whose target keeps the settled squeeze.
                 tau, kp = d.actuator_force[acts], spec_of[h].relock_kp

@@ -1,55 +1,59 @@
 """Finger strokes: the stick pivoting about the fulcrum with the arm still.
 
-The thumb and index keep the fulcrum; the back fingers (middle, ring, little)
-press the butt side of the shaft into the palm for the downstroke and let it out
-for the upstroke, while the index finger eases off at the strike and presses
-again at the top (the lever's other side). The stroke's shape is a press profile
-``s(t)`` in [0, 1]: 1 at a strike, 0 at the top; it reverses sharply at the
-strike as the arm's strokes do (``1 - |sin|``), the shape that gave one contact
-per strike in the grasp probe. The joint offsets are added to the grasp's
-settled finger targets. No composer imports: the stage applies the offsets.
+Thumb and index keep the fulcrum; the other fingers turn the stick about it. A
+stroke is a press profile ``s(t)`` in [0, 1], 1 at a strike and 0 at the top,
+reversing sharply at the strike as the arm's strokes do (``1 - |sin|``, the shape
+that gave one contact per strike in the grasp probe). At a strike each finger's
+flexion joints take the ``strike`` offset of that finger, at the top the ``top``
+offset, in between a blend: a finger that turns the stick tip-down flexes for the
+downstroke, one that turns it tip-up for the upstroke. Which finger does which
+depends on where it meets the shaft, so the offsets belong to a grip
+(``conf/planner/default.yaml`` has those of ``conf/grasps/five_finger.yaml``). The offsets are
+added to the grasp's settled finger targets. No composer imports: the stage
+applies them.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from dexdrummer.envs.models.dg5f import FINGERS, JOINT_NAMES
-
-_BACK = tuple(j.name for f in (3, 4, 5) for j in FINGERS[f] if j.kind == "flex")
-_INDEX = ("2_2", "2_3")
-_THUMB = ("1_3", "1_4")
+FINGERS = ("thumb", "index", "middle", "ring", "little")
+# Each finger's flexion joints in the DG-5F's joint order (dg5f.JOINT_NAMES): the thumb's 1_3 and
+# 1_4, the _2, _3 and _4 of the others.
+FLEXION = {"thumb": (2, 3), "index": (5, 6, 7), "middle": (9, 10, 11), "ring": (13, 14, 15), "little": (17, 18, 19)}
+N_HAND_JOINTS = 20
 
 
 @dataclass(frozen=True)
 class FingerStrokeParams:
-    back_rad: float = 0.3  # back-finger flexion added at a strike (the press)
-    index_rad: float = 0.1  # index flexion added at the top (the upstroke's lever)
-    thumb_rad: float = 0.0  # thumb flexion added at a strike
+    strike: dict = field(default_factory=lambda: {"middle": 0.12})  # rad per finger at a strike
+    top: dict = field(default_factory=lambda: {"index": 0.15, "ring": -0.2})  # rad per finger at the top
     max_stroke_s: float = 0.5  # in longer gaps the stick waits at the top
-    lead_s: float = 0.03  # the press leads the strike by this much (the finger servos' lag)
+    lead_s: float = 0.0  # the press leads the strike by this much
     lift: float = 0.02  # m: where the arm holds the settled grasp's tip above the piece
 
     def __post_init__(self):
-        for name in ("back_rad", "index_rad", "thumb_rad"):
-            if not abs(getattr(self, name)) <= 1.0:
-                raise ValueError(f"finger stroke {name} must be within +-1 rad, not {getattr(self, name)}")
+        for side in ("strike", "top"):
+            for finger, rad in dict(getattr(self, side)).items():
+                if finger not in FINGERS:
+                    raise ValueError(f"finger stroke {side}: unknown finger {finger!r} (fingers: {', '.join(FINGERS)})")
+                if not abs(float(rad)) <= 1.0:
+                    raise ValueError(f"finger stroke {side}.{finger} must be within +-1 rad, not {rad}")
         if not self.max_stroke_s > 0:
             raise ValueError(f"finger stroke max_stroke_s must be positive, not {self.max_stroke_s}")
 
 
 def joint_weights(params: FingerStrokeParams) -> tuple[np.ndarray, np.ndarray]:
-    """(20,) offsets at full press and (20,) at the top, in dg5f.JOINT_NAMES order."""
-    press, top = np.zeros(len(JOINT_NAMES)), np.zeros(len(JOINT_NAMES))
-    for name in _BACK:
-        press[JOINT_NAMES.index(name)] = params.back_rad
-    for name in _THUMB:
-        press[JOINT_NAMES.index(name)] = params.thumb_rad
-    for name in _INDEX:
-        top[JOINT_NAMES.index(name)] = params.index_rad
-    return press, top
+    """(20,) offsets at a strike and (20,) at the top, in dg5f.JOINT_NAMES order."""
+    out = []
+    for side in (params.strike, params.top):
+        w = np.zeros(N_HAND_JOINTS)
+        for finger, rad in dict(side).items():
+            w[list(FLEXION[finger])] = float(rad)
+        out.append(w)
+    return out[0], out[1]
 
 
 def periodic_profile(t: np.ndarray, rate_hz: float) -> np.ndarray:
@@ -80,6 +84,17 @@ def score_profile(t: np.ndarray, hit_times: np.ndarray, max_stroke_s: float) -> 
 
 def finger_offsets(profile: np.ndarray, params: FingerStrokeParams) -> np.ndarray:
     """(len(profile), 20) finger target offsets for a press profile."""
-    press, top = joint_weights(params)
+    strike, top = joint_weights(params)
     s = np.asarray(profile, dtype=np.float64)[:, None]
-    return s * press + (1.0 - s) * top
+    return s * strike + (1.0 - s) * top
+
+
+def params_from_config(node) -> FingerStrokeParams:
+    """``FingerStrokeParams`` from a config node (``planner.fingers``); a bad one is a ValueError."""
+    from omegaconf import DictConfig, OmegaConf
+
+    data = OmegaConf.to_container(node, resolve=True) if isinstance(node, DictConfig) else dict(node or {})
+    try:
+        return FingerStrokeParams(**data)
+    except TypeError as exc:
+        raise ValueError(f"planner.fingers: {exc}") from None

@@ -54,7 +54,8 @@ def test_finger_strokes_strike_with_the_arm_still(unimanual_cfg):
     assert r.single_hit_cycles >= 6 and r.impact_speed_mean > 0.1  # the fingers alone bring the tip down
     assert r.hold_ratio > 0.9
     assert set(r.finger_contact_fraction) == {"thumb", "index", "middle", "ring", "little"}
-    assert r.finger_contact_fraction["thumb"] > 0.9 and r.finger_contact_fraction["ring"] > 0.3
+    fraction = r.finger_contact_fraction
+    assert fraction["thumb"] > 0.9 and fraction["index"] > 0.8 and fraction["middle"] > 0.15  # middle: the press
 
 
 def test_finger_strokes_need_the_reactive_grasp(unimanual_cfg):

@@ -3,8 +3,15 @@
 import numpy as np
 import pytest
 
-from dexdrummer.envs.models.dg5f import JOINT_NAMES
-from dexdrummer.planning.finger_stroke import FingerStrokeParams, finger_offsets, periodic_profile, score_profile
+from dexdrummer.envs.models.dg5f import FINGER_NAMES, FINGERS, JOINT_NAMES
+from dexdrummer.planning.finger_stroke import (FLEXION, FingerStrokeParams, finger_offsets, periodic_profile,
+                                               score_profile)
+
+
+def test_the_flexion_table_is_the_hand_s():
+    """The planner keeps its own copy of which joints flex each finger (it imports no model)."""
+    for f, name in FINGER_NAMES.items():
+        assert [JOINT_NAMES[i] for i in FLEXION[name]] == [j.name for j in FINGERS[f] if j.kind == "flex"]
 
 
 def test_periodic_profile_presses_at_each_strike_and_releases_between():
@@ -26,19 +33,24 @@ def test_score_profile_waits_at_the_top_through_long_gaps():
     assert 0.0 < score_profile(np.array([2.9]), hits, 0.5)[0] < 1.0  # coming down for the strike at 3 s
 
 
-def test_offsets_press_the_back_fingers_at_a_strike_and_the_index_at_the_top():
-    p = FingerStrokeParams(back_rad=0.3, index_rad=0.1, thumb_rad=0.0)
+def test_offsets_take_each_finger_s_strike_and_top_values():
+    p = FingerStrokeParams(strike={"middle": 0.12, "ring": 0.0}, top={"index": 0.15, "ring": -0.2})
     strike, top = finger_offsets(np.array([1.0, 0.0]), p)
-    for name in ("3_2", "3_3", "3_4", "4_2", "5_4"):
-        assert strike[JOINT_NAMES.index(name)] == pytest.approx(0.3) and top[JOINT_NAMES.index(name)] == 0.0
-    for name in ("2_2", "2_3"):
-        assert top[JOINT_NAMES.index(name)] == pytest.approx(0.1) and strike[JOINT_NAMES.index(name)] == 0.0
+    for name in ("3_2", "3_3", "3_4"):
+        assert strike[JOINT_NAMES.index(name)] == pytest.approx(0.12) and top[JOINT_NAMES.index(name)] == 0.0
+    for name in ("2_2", "2_3", "2_4"):
+        assert top[JOINT_NAMES.index(name)] == pytest.approx(0.15) and strike[JOINT_NAMES.index(name)] == 0.0
+    assert top[JOINT_NAMES.index("4_3")] == pytest.approx(-0.2)
     for name in ("1_1", "1_2", "2_1", "3_1", "4_1", "5_1"):  # the positioning joints stay put
         assert strike[JOINT_NAMES.index(name)] == 0.0 and top[JOINT_NAMES.index(name)] == 0.0
+    half = finger_offsets(np.array([0.5]), p)[0]
+    assert half[JOINT_NAMES.index("3_3")] == pytest.approx(0.06) and half[JOINT_NAMES.index("2_2")] == pytest.approx(0.075)
 
 
 def test_impossible_stroke_parameters_are_refused():
-    with pytest.raises(ValueError, match="back_rad"):
-        FingerStrokeParams(back_rad=2.0)
+    with pytest.raises(ValueError, match="strike.ring"):
+        FingerStrokeParams(strike={"ring": 2.0})
+    with pytest.raises(ValueError, match="unknown finger"):
+        FingerStrokeParams(top={"pinky": 0.1})
     with pytest.raises(ValueError, match="max_stroke_s"):
         FingerStrokeParams(max_stroke_s=0.0)
