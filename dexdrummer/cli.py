@@ -23,6 +23,17 @@ EXIT_USAGE = 2
 log = logging.getLogger("dexdrummer")
 
 
+def _positive_float(text: str) -> float:
+    """argparse type: a finite number above zero (a usage error, exit 2, otherwise)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (value > 0 and value < float("inf")):
+        raise argparse.ArgumentTypeError(f"{text} must be a positive number")
+    return value
+
+
 # Music subcommands -------------------------------------------------------------------------------
 
 def _cmd_songs(args: argparse.Namespace) -> int:
@@ -150,6 +161,21 @@ def _task_overrides(overrides: list[str]) -> tuple[list[str], dict[str, str]]:
     return hydra, own
 
 
+def _own_number(own: dict[str, str], key: str, default: float) -> float:
+    """A command's own ``key=`` option as a positive, finite number; anything else names the key."""
+    from dexdrummer.config import ConfigError
+
+    if key not in own:
+        return default
+    try:
+        value = float(own[key])
+    except ValueError:
+        raise ConfigError(f"{key} must be a number, not {own[key]!r}") from None
+    if not 0 < value < float("inf"):
+        raise ConfigError(f"{key} must be a positive number, not {own[key]}")
+    return value
+
+
 def _cmd_env_info(args: argparse.Namespace) -> int:
     from dexdrummer.envs.torchrl_env import load_task_config, make_env
 
@@ -200,14 +226,19 @@ def _cmd_grasp_check(args: argparse.Namespace) -> int:
     from dexdrummer.envs.grasp_check import check_grasp
     from dexdrummer.envs.torchrl_env import load_task_config
 
-    hydra, own = _task_overrides(args.overrides)
-    cfg = load_task_config(hydra)
-    modes = own.get("grasp_mode", "reactive,fixed").split(",")
-    from dexdrummer.envs.grasp_check import DEFAULT_LIFT, DEFAULT_PRESS
+    from dexdrummer.config import ConfigError
+    from dexdrummer.envs.grasp_check import DEFAULT_LIFT, DEFAULT_PRESS, RAMP_S
 
-    reports = [check_grasp(replace(cfg, grasp_mode=mode), float(own.get("duration_s", 20.0)),
-                           float(own.get("rate_hz", 2.0)), float(own.get("lift", DEFAULT_LIFT)),
-                           float(own.get("press", DEFAULT_PRESS))) for mode in modes]
+    hydra, own = _task_overrides(args.overrides)
+    duration_s, rate_hz, lift, press = (_own_number(own, key, default) for key, default in
+                                        (("duration_s", 20.0), ("rate_hz", 2.0), ("lift", DEFAULT_LIFT),
+                                         ("press", DEFAULT_PRESS)))
+    if duration_s < RAMP_S + 1.0 / rate_hz:
+        raise ConfigError(f"duration_s must leave a strike after the {RAMP_S:g} s ramp: at least "
+                          f"{RAMP_S + 1.0 / rate_hz:g} s at rate_hz={rate_hz:g}, not {duration_s:g}")
+    modes = own.get("grasp_mode", "reactive,fixed").split(",")
+    cfg = load_task_config(hydra)
+    reports = [check_grasp(replace(cfg, grasp_mode=mode), duration_s, rate_hz, lift, press) for mode in modes]
     if args.json:
         print(json.dumps([r.to_dict() for r in reports]))
         return 0
@@ -235,12 +266,12 @@ def _cmd_play(args: argparse.Namespace) -> int:
 def _cmd_train(args: argparse.Namespace) -> int:
     from dexdrummer.agents.ppo import train
     from dexdrummer.config import compose
-    from dexdrummer.play import run_dir
+    from dexdrummer.play import run_path
 
     # Training randomises the stage as the paper does unless told otherwise; evaluation never does.
     chosen = any(o.split("=", 1)[0].lstrip("+~") == "randomization" for o in args.overrides)
     cfg = compose(args.overrides if chosen else ["randomization=paper", *args.overrides])
-    out = run_dir(cfg.get("out"), "train")
+    out = run_path(cfg.get("out"), "train")  # train creates it once its config is known good
     m = train(cfg, out)
     f1 = f"evaluation F1 {m['f1']:.3f} (planner only {m.get('planner_only_f1', float('nan')):.3f}), " if m else ""
     print(f"trained: {f1}stick held {m.get('stick_hold_ratio', float('nan')):.2f} -> {out}")
@@ -297,8 +328,12 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
     out = next((o.split("=", 1)[1] for o in args.overrides if o.startswith("out=")), f"runs/sweeps/{args.name}")
     rest = [o for o in args.overrides if not o.startswith("out=")]
-    launch(args.name, Path(out).resolve(), rest)
+    failed = launch(args.name, Path(out).resolve(), rest)
     print(f"sweep {args.name} -> {out} (dexdrummer report {out})")
+    if failed:
+        print(f"dexdrummer: error: {len(failed)} run{'s' if len(failed) > 1 else ''} failed (see each error.txt): "
+              + ", ".join(failed), file=sys.stderr)
+        return 1
     return 0
 
 
@@ -366,7 +401,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = add("score-hits", _cmd_score_hits, "hit F1 of a played MIDI file against a reference")
     p.add_argument("reference", metavar="REFERENCE")
     p.add_argument("played", metavar="PLAYED")
-    p.add_argument("--window", type=float, default=0.05, metavar="S", help="matching window (default 0.05 s)")
+    p.add_argument("--window", type=_positive_float, default=0.05, metavar="S", help="matching window (default 0.05 s)")
     p.add_argument("--json", action="store_true")
     p.add_argument("--mapping", default=None)
 

@@ -7,9 +7,13 @@ override or an impossible value is a ``ConfigError``: one line, exit 2.
 
 from __future__ import annotations
 
+import collections.abc
+import dataclasses
 import os
+import types
+import typing
 from pathlib import Path
-from typing import Sequence
+from typing import Any, Mapping, Sequence
 
 from dexdrummer.errors import DexDrummerError
 
@@ -25,19 +29,123 @@ def config_dir() -> Path:
     return path
 
 
+def group_options(group: str) -> list[str]:
+    """The options of a config group (``conf/GROUP/*.yaml``); empty if ``group`` is not one."""
+    path = config_dir() / group
+    return sorted(p.stem for p in path.glob("*.yaml")) if path.is_dir() else []
+
+
+def check_group_choices(overrides: Sequence[str]) -> None:
+    """Every ``GROUP=OPTION`` names an option that exists. Hydra checks this itself except for an
+    optional group (``optional preset``), where a misspelt option silently composes nothing."""
+    for o in overrides:
+        key, sep, value = o.partition("=")
+        group = key.lstrip("+~")
+        options = group_options(group) if sep and "." not in group and "/" not in group else []
+        if options and value not in ("null", "") and value not in options:
+            raise ConfigError(f"no {group} {value!r} (options: {', '.join(options)})")
+
+
 def compose(overrides: Sequence[str] = (), config_name: str = "config"):
     """The composed config (an OmegaConf ``DictConfig``) for ``overrides``."""
     from hydra import compose as hydra_compose
     from hydra import initialize_config_dir
-    from hydra.errors import HydraException
-    from omegaconf.errors import OmegaConfBaseException
+    from hydra.errors import ConfigCompositionException, HydraException
+    from omegaconf.errors import ConfigKeyError, OmegaConfBaseException
 
+    check_group_choices(overrides)
     try:
         with initialize_config_dir(str(config_dir()), version_base="1.3", job_name="dexdrummer"):
             return hydra_compose(config_name, overrides=list(overrides))
     except (HydraException, OmegaConfBaseException) as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        if isinstance(exc, ConfigCompositionException) and isinstance(exc.__cause__, ConfigKeyError):
+            key = first.split("'")[1] if first.count("'") >= 2 else first
+            raise ConfigError(f"unknown key {key!r} (`dexdrummer config` prints every key)") from None
         raise ConfigError(f"bad config: {first}") from None
+
+
+def unknown_keys(base, overrides) -> list[str]:
+    """The dotted keys set in ``overrides`` (an OmegaConf config) that ``base`` does not have."""
+    from omegaconf import DictConfig
+
+    missing = []
+
+    def walk(node, ref, prefix):
+        for key in node.keys():
+            name = f"{prefix}{key}"
+            if not isinstance(ref, DictConfig) or key not in ref:
+                missing.extend(_leaves(node[key], name))
+            elif isinstance(node[key], DictConfig) and isinstance(ref[key], DictConfig):
+                walk(node[key], ref[key], name + ".")
+
+    walk(overrides, base, "")
+    return missing
+
+
+def _leaves(node, name: str) -> list[str]:
+    from omegaconf import DictConfig
+
+    if isinstance(node, DictConfig) and len(node):
+        return [leaf for key in node.keys() for leaf in _leaves(node[key], f"{name}.{key}")]
+    return [name]
+
+
+def typed(cls, data: Mapping[str, Any], where: str):
+    """``cls(**data)`` for a config dataclass, each value first checked against its field's type:
+    an unknown key or a value of the wrong kind is a ``ConfigError`` that names the key
+    (``where.key``), rather than a comparison failing somewhere inside with no key named."""
+    hints = typing.get_type_hints(cls)
+    unknown = sorted(set(data) - {f.name for f in dataclasses.fields(cls)})
+    if unknown:
+        raise ConfigError(f"{where}: unknown keys {unknown}")
+    values = {k: coerce(v, hints[k], f"{where}.{k}") for k, v in data.items()}
+    try:
+        return cls(**values)
+    except TypeError as exc:
+        raise ConfigError(f"{where}: {exc}") from None
+
+
+def coerce(value, tp, key: str):
+    """``value`` as type ``tp`` (a field annotation: float, int, bool, str, ``X | None``, tuples,
+    mappings, config dataclasses), or a ``ConfigError`` naming ``key``."""
+    origin, args = typing.get_origin(tp), typing.get_args(tp)
+    if origin in (typing.Union, types.UnionType):
+        if value is None and type(None) in args:
+            return None
+        inner = [a for a in args if a is not type(None)]
+        if len(inner) == 1:
+            return coerce(value, inner[0], key)
+        return value
+    if tp is float:
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            return float(value)
+        raise ConfigError(f"{key} must be a number, not {value!r}")
+    if tp is int:
+        if isinstance(value, int) and not isinstance(value, bool):
+            return value
+        if isinstance(value, float) and value.is_integer():
+            return int(value)
+        raise ConfigError(f"{key} must be a whole number, not {value!r}")
+    if tp is bool:
+        if isinstance(value, bool):
+            return value
+        raise ConfigError(f"{key} must be true or false, not {value!r}")
+    if tp is str:
+        if isinstance(value, (str, int, float)) and not isinstance(value, bool):
+            return str(value)
+        raise ConfigError(f"{key} must be a string, not {value!r}")
+    if origin is tuple and len(args) == 2 and args[1] is Ellipsis:
+        if not isinstance(value, (list, tuple)):
+            raise ConfigError(f"{key} must be a list, not {value!r}")
+        return tuple(coerce(v, args[0], f"{key}[{i}]") for i, v in enumerate(value))
+    if origin in (collections.abc.Mapping, dict):
+        if not isinstance(value, collections.abc.Mapping):
+            raise ConfigError(f"{key} must be a mapping, not {value!r}")
+        return {k: coerce(v, args[1], f"{key}.{k}") for k, v in value.items()} if args else dict(value)
+    if dataclasses.is_dataclass(tp) and isinstance(value, collections.abc.Mapping):
+        return typed(tp, value, key)
+    return value
 
 
 def to_yaml(cfg) -> str:

@@ -17,12 +17,21 @@ import numpy as np
 
 log = logging.getLogger(__name__)
 
+# A performance longer than this gets a warning before anything is built: planning and playing take
+# about its own length on two cores (the arm optimiser ~0.05 of it, the simulation the rest).
+LONG_PERFORMANCE_S = 120.0
+PROGRESS_LOG_FRACTION = 0.1  # long performances also log their progress at every tenth
 VIDEO_CAMERA = "front"
 VIDEO_SIZE = (360, 480)  # height, width
 
 
+def run_path(out: str | None, job: str) -> Path:
+    """Where a job writes: ``out``, or ``runs/<job>/<timestamp>``; not created."""
+    return Path(out) if out else Path("runs") / job / time.strftime("%Y%m%d-%H%M%S")
+
+
 def run_dir(out: str | None, job: str) -> Path:
-    path = Path(out) if out else Path("runs") / job / time.strftime("%Y%m%d-%H%M%S")
+    path = run_path(out, job)
     path.mkdir(parents=True, exist_ok=True)
     return path
 
@@ -100,7 +109,15 @@ def perform(env, act, video: bool = False, progress: bool = True) -> dict:
     task = base.task
     td = env.reset()
     tips, energy, held, speed, frames, terms = [], [], [], [], [], {}
+    # tqdm draws on a terminal; a long run also logs a line at every tenth (for logs and pipes).
+    every = max(int(task.n_steps * PROGRESS_LOG_FRACTION), 1) if progress and task.n_steps * task.cfg.control_timestep \
+        >= LONG_PERFORMANCE_S else 0
+    t0 = time.perf_counter()
     for k in tqdm(range(1, task.n_steps + 1), desc="playing", unit="step", disable=not progress, leave=False):
+        if every and k % every == 0:
+            spent = time.perf_counter() - t0
+            log.info("played %d of %d steps (%.0f%%) in %.0f s, about %.0f s to go", k, task.n_steps,
+                     100 * k / task.n_steps, spent, spent * (task.n_steps - k) / k)
         td = env.step(act(td, k))["next"]
         info = td["info"]
         tips.append(np.linalg.norm(info["stick_tip_pos"].numpy() - info["stick_tip_ref"].numpy(), axis=-1))
@@ -183,15 +200,31 @@ def arm_costs(cfg):
     """The arm optimiser's ``ArmCosts`` from a composed config's ``planner.arm``."""
     from omegaconf import OmegaConf
 
-    from dexdrummer.config import ConfigError
+    from dexdrummer.config import typed
     from dexdrummer.planning.arm import ArmCosts
 
     if cfg.get("planner") is None or cfg.planner.get("arm") is None:
         return ArmCosts()
-    try:
-        return ArmCosts(**OmegaConf.to_container(cfg.planner.arm, resolve=True))
-    except TypeError as exc:
-        raise ConfigError(f"planner.arm: {exc}") from None
+    return typed(ArmCosts, OmegaConf.to_container(cfg.planner.arm, resolve=True), "planner.arm")
+
+
+def _best_f1(n_hits: int, n_dropped: int) -> float:
+    """The F1 of a performance that plays every planned hit and nothing else."""
+    played = n_hits - n_dropped
+    return 2 * played / (n_hits + played) if n_hits else 1.0
+
+
+def warn_if_long(task_cfg) -> None:
+    """A warning before a long performance is planned: how long, how many hits, and how to play a part."""
+    from dexdrummer.envs.task import build_score
+    from dexdrummer.kit import load_kit_layout
+
+    score, _ = build_score(task_cfg, load_kit_layout(task_cfg.kit).piece_names)
+    seconds = score.end_s + task_cfg.tail_s
+    if seconds >= LONG_PERFORMANCE_S:
+        log.warning("%s: %d hits over %.0f s (%.1f hits/s); planning and playing take about that long or longer "
+                    "here, with progress logged every tenth (segment.duration_s=S plays a part)", score.name,
+                    len(score), seconds, len(score) / max(score.end_s, 1e-9))
 
 
 def play(cfg) -> dict:
@@ -202,6 +235,7 @@ def play(cfg) -> dict:
 
     task_cfg = task_config_from(cfg)
     costs = arm_costs(cfg)  # a bad planner config fails here, before anything is written
+    warn_if_long(task_cfg)
     t0 = time.perf_counter()
     reward = OmegaConf.to_container(cfg.reward, resolve=True) if cfg.get("reward") is not None else None
     env = make_env(task_cfg, seed=int(cfg.get("seed", 0)), reward=reward)  # a bad song or config fails here
@@ -211,6 +245,10 @@ def play(cfg) -> dict:
     task = env.base_env.task
     log.info("planning %s: %d hits over %.1f s, %d hands", task.score.name, len(task.score), task.episode_s,
              task.n_hands)
+    if task.hands_of_hits.n_dropped:
+        log.warning("the planner leaves out %d of the %d hits (%.0f%%): F1 can reach at most %.2f",
+                    task.hands_of_hits.n_dropped, len(task.score), 100 * task.hands_of_hits.n_dropped / len(task.score),
+                    _best_f1(len(task.score), task.hands_of_hits.n_dropped))
     arm_plan = arm_plan_for(task, env.base_env.physics, costs)
     plan_s = time.perf_counter() - t0
     record = perform(env, open_loop(task, arm_plan), video=bool(cfg.get("video", True)),

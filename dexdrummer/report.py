@@ -13,12 +13,14 @@ from __future__ import annotations
 import csv
 import itertools
 import json
+import logging
 from pathlib import Path
 
 import numpy as np
 
 from dexdrummer.errors import DexDrummerError
 
+log = logging.getLogger(__name__)
 METRICS = ("f1", "stick_hold_ratio", "stick_tip_trajectory_error_m", "arm_energy")
 
 
@@ -57,15 +59,49 @@ def _row(name: str, status: str, cfg: dict, evals: list[tuple[int, dict]]) -> di
     return row
 
 
-def _runs(sweep_dir: Path) -> list[dict]:
+def _read_config(run: Path) -> dict:
+    """A run's config: its ``config.yaml``, or for a run that failed before writing one, the config
+    hydra composed for it (``.hydra/config.yaml``)."""
     import yaml
 
+    for path in (run / "config.yaml", run / ".hydra" / "config.yaml"):
+        if not path.is_file():
+            continue
+        try:
+            cfg = yaml.safe_load(path.read_text())
+        except (UnicodeDecodeError, yaml.YAMLError) as exc:
+            problem = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            raise ReportError(f"{path}: not a readable config ({problem}); fix or remove the run to report the "
+                              "others") from None
+        if not isinstance(cfg, dict):
+            raise ReportError(f"{path}: not a config (a YAML mapping); fix or remove the run to report the others")
+        return cfg
+    return {}
+
+
+def _read_eval(path: Path) -> tuple[int, dict]:
+    try:
+        frames = int(path.stem.split("_")[1])
+        metrics = json.loads(path.read_text())
+    except (ValueError, IndexError, UnicodeDecodeError) as exc:  # JSONDecodeError is a ValueError
+        raise ReportError(f"{path}: not a readable evaluation ({str(exc).splitlines()[0]}); fix or remove it to "
+                          "report the others") from None
+    if not isinstance(metrics, dict) or not isinstance(metrics.get("f1"), (int, float)):
+        raise ReportError(f"{path}: not an evaluation (a JSON object with an f1); fix or remove it to report the "
+                          "others")
+    return frames, metrics
+
+
+def _runs(sweep_dir: Path) -> list[dict]:
+    """One row per run directory: one with a ``config.yaml``, or one that failed (``error.txt``)
+    before it wrote one. Every file is read before anything is written, so an unreadable one is
+    one line naming it."""
     rows = []
-    for cfg_path in sorted(sweep_dir.glob("*/config.yaml")):
-        run = cfg_path.parent
-        evals = sorted(((int(p.stem.split("_")[1]), json.loads(p.read_text())) for p in run.glob("eval/step_*.json")))
+    runs = sorted({p.parent for pattern in ("*/config.yaml", "*/error.txt") for p in sweep_dir.glob(pattern)})
+    for run in runs:
+        evals = sorted(_read_eval(p) for p in run.glob("eval/step_*.json"))
         status = "done" if (run / "DONE").is_file() else ("failed" if (run / "error.txt").is_file() else "unfinished")
-        rows.append(_row(run.name, status, yaml.safe_load(cfg_path.read_text()), evals))
+        rows.append(_row(run.name, status, _read_config(run), evals))
     return rows
 
 
@@ -127,7 +163,12 @@ def write_report(source: str | Path, out: str | Path | None = None, group: str |
             raise ReportError(f"no sweep directory at {sweep_dir}")
         name, rows, grid = sweep_dir.name, _runs(sweep_dir), _grid(sweep_dir)
         if not rows:
-            raise ReportError(f"{sweep_dir}: no run directories (with a config.yaml) in it")
+            raise ReportError(f"{sweep_dir}: no run directories (with a config.yaml or an error.txt) in it")
+        for r in rows:
+            if r["status"] != "failed" and not r["curve"]:
+                log.warning("%s: no evaluation yet (eval/step_N.json): a row without metrics", r["run"])
+        if not any(r["curve"] for r in rows):
+            log.warning("%s: none of its %d runs has an evaluation: the tables will be empty", sweep_dir, len(rows))
         keys = [k for k in grid if k != "seed"] or ["song"]
         out = out or sweep_dir / "report"
     out = Path(out)
@@ -166,7 +207,8 @@ def write_report(source: str | Path, out: str | Path | None = None, group: str |
     for r in rows:
         if r["status"] == "failed":
             error = Path(source) / r["run"] / "error.txt"
-            first = error.read_text().splitlines()[0] if error.is_file() else "(see the run)"
+            text = error.read_text(errors="replace").splitlines() if error.is_file() else []
+            first = text[0] if text else "(see the run)"
             lines.append(f"- failed: `{r['run']}`: {first}")
     if _curves_png(groups, out / "learning_curves.png"):
         lines += ["", "![Learning curves](learning_curves.png)"]

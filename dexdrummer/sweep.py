@@ -41,6 +41,56 @@ def hydra_args(name: str, out: Path, overrides: list[str], launcher: str = "jobl
     return args + list(overrides)
 
 
+def check_overrides(name: str, overrides: list[str]) -> None:
+    """Composes the sweep with each command-line value (``KEY=a,b`` one value at a time) and builds
+    its agent, task and planner configs, so that an unknown key or a value of the wrong kind is one
+    line before any run starts, rather than hydra's multi-line message or every run failing alike.
+    What only a run can find out (a song that does not resolve, a checkpoint) is left to the runs."""
+    from hydra import compose, initialize_config_dir
+    from hydra.errors import ConfigCompositionException, HydraException
+    from omegaconf import OmegaConf
+    from omegaconf.errors import ConfigKeyError, OmegaConfBaseException
+
+    from dexdrummer.agents.setup import agent_config
+    from dexdrummer.config import check_group_choices
+    from dexdrummer.envs.torchrl_env import task_config_from
+    from dexdrummer.play import arm_costs
+
+    def values(o: str) -> list[str]:
+        key, sep, value = o.partition("=")
+        plain = sep and not key.startswith("hydra") and not value.startswith(("[", "{", "'", '"'))
+        return [f"{key}={v}" for v in value.split(",")] if plain and "," in value else [o]
+
+    choices = [values(o) for o in overrides]
+    points = [[c[0] for c in choices]]
+    for i, c in enumerate(choices):
+        points += [[*(x[0] for x in choices[:i]), v, *(x[0] for x in choices[i + 1:])] for v in c[1:]]
+    for point in points:
+        check_group_choices(point)
+        try:
+            with initialize_config_dir(str(SWEEPS_DIR), version_base="1.3"):
+                cfg = compose(name, overrides=[f"hydra.searchpath=[file://{config_dir()}]", *point])
+        except (HydraException, OmegaConfBaseException) as exc:
+            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            if isinstance(exc, ConfigCompositionException) and isinstance(exc.__cause__, ConfigKeyError):
+                key = first.split("'")[1] if first.count("'") >= 2 else first
+                raise ConfigError(f"sweep {name}: unknown key {key!r}") from None
+            raise ConfigError(f"sweep {name}: {first}") from None
+        condition = cfg.get("condition")
+        if condition is not None:
+            if condition not in (cfg.get("conditions") or {}):
+                raise ConfigError(f"sweep {name}: unknown condition {condition!r}")
+            cfg = OmegaConf.merge(cfg, cfg.conditions[condition])
+        agent_config(cfg)
+        task_config_from(cfg)
+        arm_costs(cfg)
+
+
+def failed_runs(out: Path) -> list[str]:
+    """The runs under ``out`` whose last attempt failed (``error.txt``; a rerun removes it first)."""
+    return sorted(p.parent.name for p in out.glob("*/error.txt"))
+
+
 def run_one(cfg) -> dict:
     """One run of a sweep, in its own directory; never raises, so the other runs go on."""
     from hydra.core.hydra_config import HydraConfig
@@ -88,14 +138,18 @@ def _planner_only(cfg, out: Path) -> dict:
     return metrics
 
 
-def launch(name: str, out: Path, overrides: list[str]) -> None:
-    """Runs the sweep in this process through ``hydra.main`` (hydra parses ``sys.argv``)."""
+def launch(name: str, out: Path, overrides: list[str]) -> list[str]:
+    """Runs the sweep in this process through ``hydra.main`` (hydra parses ``sys.argv``); returns
+    the names of the runs that failed."""
     import hydra
 
+    args = hydra_args(name, out, overrides)  # an unknown sweep first
+    check_overrides(name, overrides)
     main = hydra.main(config_path=None, config_name=None, version_base="1.3")(run_one)
     argv = sys.argv
-    sys.argv = [argv[0], *hydra_args(name, out, overrides)]
+    sys.argv = [argv[0], *args]
     try:
         main()
     finally:
         sys.argv = argv
+    return failed_runs(out)

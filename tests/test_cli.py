@@ -57,6 +57,10 @@ def test_score_hits_between_files_and_names(capsys, tmp_path):
     (["export", "rock_easyy", "{tmp}/x.mid"], "did you mean rock_easy"),
     (["song-info", "rock_easy", "--mapping", "nope"], "unknown mapping"),
     (["config", "tempo_factor=[1"], "bad config"),
+    (["score-hits", "rock_easy", "rock_easy", "--window", "0"], "--window: 0 must be a positive number"),
+    (["score-hits", "rock_easy", "rock_easy", "--window", "-1"], "--window: -1 must be a positive number"),
+    (["score-hits", "rock_easy", "rock_easy", "--window", "abc"], "'abc' is not a number"),
+    (["export", "rock_easy", "{tmp}/x.mid", "--tempo-factor", "1e9"], "cannot be written to MIDI"),
 ])
 def test_user_errors_are_one_line_and_exit_2(tmp_path, args, needle):
     (tmp_path / "junk.mid").write_bytes(b"\x00\x01 not midi at all")
@@ -65,6 +69,7 @@ def test_user_errors_are_one_line_and_exit_2(tmp_path, args, needle):
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0] and "Traceback" not in proc.stderr
+    assert not (tmp_path / "x.mid").exists() and not (tmp_path / "x.mid.part").exists()
 
 
 def test_music_commands_import_no_torch_or_mujoco(groove_files):

@@ -14,8 +14,9 @@ FAST = ["agent.total_frames=128", "agent.frames_per_batch=64", "agent.minibatch_
 @pytest.fixture(scope="module")
 def swept(tmp_path_factory):
     out = tmp_path_factory.mktemp("sweep") / "smoke"
-    # One value of the extra swept key fails (an unknown song): its runs must not stop the others.
-    assert main(["sweep", "smoke", f"out={out}", "song=exercise_120,no_such_song", *FAST]) == 0
+    # One value of the extra swept key fails (an unknown song): its runs must not stop the others,
+    # and the sweep ends non-zero naming them.
+    assert main(["sweep", "smoke", f"out={out}", "song=exercise_120,no_such_song", *FAST]) == 1
     return out
 
 

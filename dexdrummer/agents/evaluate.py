@@ -59,6 +59,27 @@ def evaluate(env, actor, baseline: bool = True, frames: list | None = None) -> d
     return {**metrics, **extra}
 
 
+def _checked_overrides(run_cfg, overrides_cfg):
+    """The command line's changes to a run's config, refused where they name a key the run does
+    not have (a misspelling would otherwise evaluate the run unchanged) or swap its task group
+    (``task=NAME`` would put a name where the task's values are; its own name is a no-op)."""
+    from dexdrummer.config import ConfigError, unknown_keys
+
+    task = overrides_cfg.get("task")
+    if task is not None and not hasattr(task, "keys"):
+        trained_on = run_cfg.task.get("name")
+        if str(task) != trained_on:
+            raise ConfigError(f"the checkpoint was trained on task {trained_on}, not {task}: eval runs a policy "
+                              "on its own task (task.KEY=VALUE changes the task's values)")
+        overrides_cfg = overrides_cfg.copy()
+        del overrides_cfg["task"]
+    unknown = unknown_keys(run_cfg, overrides_cfg)
+    if unknown:
+        raise ConfigError(f"unknown key{'s' if len(unknown) > 1 else ''} {', '.join(unknown)} (not in the run's "
+                          "config.yaml)")
+    return overrides_cfg
+
+
 def run_eval(cfg, overrides_cfg=None) -> dict:
     """``dexdrummer eval``: the checkpoint's policy on its task (or the overridden song)."""
     from omegaconf import OmegaConf
@@ -74,7 +95,9 @@ def run_eval(cfg, overrides_cfg=None) -> dict:
     state = load_checkpoint(cfg.checkpoint)
     t0 = time.perf_counter()
     # The run's own config, with what this command line changes on top (song, segment, ...).
-    run_cfg = OmegaConf.merge(OmegaConf.create(state["config"]), overrides_cfg or {})
+    run_cfg = OmegaConf.create(state["config"])
+    overrides_cfg = _checked_overrides(run_cfg, overrides_cfg or OmegaConf.create({}))
+    run_cfg = OmegaConf.merge(run_cfg, overrides_cfg)
     agent = agent_config(run_cfg)
     _, eval_task, _ = task_configs(run_cfg)
     env = make_eval_env(eval_task, reward_config(run_cfg, agent), agent, arm_costs(run_cfg), int(run_cfg.get("seed", 0)))

@@ -10,10 +10,10 @@ normaliser and an episode-reward counter.
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Any
 
-from dexdrummer.config import ConfigError
+from dexdrummer.config import ConfigError, typed
 
 DRIVES = ("finger", "arm")
 
@@ -88,15 +88,7 @@ def agent_config(cfg) -> AgentConfig:
     for key in ("control", "drive"):
         if cfg.get(key) is not None:
             data[key] = cfg.get(key)
-    unknown = sorted(set(data) - {f.name for f in fields(AgentConfig)})
-    if unknown:
-        raise ConfigError(f"agent: unknown keys {unknown}")
-    if data.get("cells") is not None:
-        data["cells"] = tuple(int(c) for c in data["cells"])
-    try:
-        return AgentConfig(**data)
-    except TypeError as exc:
-        raise ConfigError(f"agent: {exc}") from None
+    return typed(AgentConfig, data, "agent")
 
 
 def reward_config(cfg, agent: AgentConfig) -> dict[str, Any]:

@@ -133,6 +133,10 @@ def export_policy(checkpoint, path) -> Path:
     from dexdrummer.envs.torchrl_env import OBSERVATION_KEYS
     from dexdrummer.play import arm_costs
 
+    path = Path(path)
+    for target in (path, meta_path(path)):
+        if target.is_dir():
+            raise ExportError(f"{target} is a directory: out= names the policy file to write (e.g. policy.pt)")
     state = checkpoint if isinstance(checkpoint, dict) else load_checkpoint(checkpoint)
     actor, run_cfg, agent, task_cfg = _policy_from_checkpoint(state)
     mlp = actor.module[0].module[0]  # ProbabilisticActor > TensorDictModule > Sequential(MLP, NormalParamExtractor)
@@ -151,9 +155,6 @@ def export_policy(checkpoint, path) -> Path:
     with warnings.catch_warnings():  # torch 2.9+ marks TorchScript deprecated; it is what deployments load
         warnings.simplefilter("ignore", DeprecationWarning)
         module = torch.jit.script(ExportedPolicy(_plain_mlp(mlp), loc, scale, action_dim, perm).eval())
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    module.save(str(path))
     meta = {
         "format": FORMAT, "obs_dim": obs_dim, "action_dim": action_dim,
         "observation_keys": list(OBSERVATION_KEYS), "observation_sizes": [sizes[k] for k in OBSERVATION_KEYS],
@@ -170,7 +171,13 @@ def export_policy(checkpoint, path) -> Path:
         "seed": int(run_cfg.get("seed", 0)),
         "normaliser": {"decay": VECNORM_DECAY, "eps": VECNORM_EPS},
     }
-    meta_path(path).write_text(json.dumps(meta, indent=2, default=_jsonable))
+    text = json.dumps(meta, indent=2, default=_jsonable)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        module.save(str(path))
+        meta_path(path).write_text(text)
+    except (OSError, RuntimeError) as exc:  # torch reports a file it cannot open as a RuntimeError
+        raise ExportError(f"{path}: cannot write ({getattr(exc, 'strerror', None) or str(exc).splitlines()[0]})") from None
     return path
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, fields
 from typing import Any, Mapping
 
-from dexdrummer.config import ConfigError
+from dexdrummer.config import ConfigError, typed
 from dexdrummer.planning.primitives import PrimitiveParams
 
 
@@ -95,21 +95,7 @@ class TaskConfig:
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> "TaskConfig":
         data = dict(data)
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ConfigError(f"task: unknown keys {unknown}")
-        if isinstance(data.get("variation"), Mapping):
-            try:
-                data["variation"] = VariationConfig(**data["variation"])
-            except TypeError as exc:
-                raise ConfigError(f"task.variation: {exc}") from None
         if isinstance(data.get("primitives"), Mapping):
-            try:
-                data["primitives"] = PrimitiveParams(**data["primitives"])
-            except TypeError as exc:
-                raise ConfigError(f"planner.primitives: {exc}") from None
-        try:
-            return cls(**data)
-        except TypeError as exc:
-            raise ConfigError(f"task: {exc}") from None
+            # The primitives come from conf/planner, so their errors name planner.primitives.
+            data["primitives"] = typed(PrimitiveParams, data["primitives"], "planner.primitives")
+        return typed(cls, data, "task")

@@ -198,13 +198,24 @@ def load_task_config(overrides=(), name: str | None = None) -> TaskConfig:
 
 def task_config_from(cfg) -> TaskConfig:
     """The task config of a composed root config, its shortcuts (``song=``, ``tempo_factor=``...) applied."""
-    from omegaconf import OmegaConf
+    import typing
 
+    from omegaconf import DictConfig, OmegaConf
+
+    from dexdrummer.config import ConfigError, coerce
+
+    if not isinstance(cfg.get("task"), DictConfig):
+        raise ConfigError(f"task must be a task config, not {cfg.get('task')!r} (task=NAME chooses one when a "
+                          "config is composed)")
     task = OmegaConf.to_container(cfg.task, resolve=True)
-    shortcuts = {"song": cfg.get("song"), "tempo_factor": cfg.get("tempo_scale"), "mapping": cfg.get("mapping"),
-                 "n_hands": cfg.get("hands"), "grasp_mode": cfg.get("grasp"),
-                 "segment_start_s": cfg.segment.get("start_s"), "segment_duration_s": cfg.segment.get("duration_s")}
-    task.update({k: v for k, v in shortcuts.items() if v is not None})
+    # (the task's key, the root shortcut a user types for it)
+    shortcuts = {"song": "song", "tempo_factor": "tempo_scale", "mapping": "mapping", "n_hands": "hands",
+                 "grasp_mode": "grasp", "segment_start_s": "segment.start_s", "segment_duration_s": "segment.duration_s"}
+    hints = typing.get_type_hints(TaskConfig)
+    for key, short in shortcuts.items():
+        value = OmegaConf.select(cfg, short)
+        if value is not None:
+            task[key] = coerce(value, hints[key], short)  # a wrong value names what the user typed
     if cfg.get("planner") is not None:
         task["primitives"] = OmegaConf.to_container(cfg.planner.primitives, resolve=True)
     return TaskConfig.from_dict(task)

@@ -200,8 +200,8 @@ def is_midi_path(name_or_path: str) -> bool:
     """Whether a song argument names a MIDI file rather than a built-in song."""
     from pathlib import Path
 
-    if name_or_path in SONGS:
-        return False
+    if name_or_path in SONGS or not str(name_or_path).strip():
+        return False  # an empty value is Path("."), the working directory: a missing name instead
     path = Path(name_or_path)
     return path.suffix.lower() in (".mid", ".midi") or path.exists()
 
@@ -214,6 +214,8 @@ def resolve_song(name_or_path: str, mapping=None) -> Score:
     """
     from dexdrummer.music.midi import load_midi
 
+    if not str(name_or_path).strip():
+        raise UnknownSongError("no song given: name a built-in song (`dexdrummer songs`) or a MIDI file")
     if is_midi_path(name_or_path):
         return load_midi(name_or_path, mapping)
     score = get_song(name_or_path).render()

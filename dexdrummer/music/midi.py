@@ -18,13 +18,16 @@ import numpy as np
 
 from dexdrummer.errors import DexDrummerError
 from dexdrummer.kit import DROPPED_CATEGORIES, NoteMapping, get_mapping
-from dexdrummer.music.score import Hit, Score
+from dexdrummer.music.score import Hit, Score, ScoreError
 
 DRUM_CHANNEL = 9
 """General MIDI percussion: channel 10, index 9 in mido."""
 DEFAULT_TEMPO_US = 500_000  # 120 BPM, the SMF default until a set_tempo says otherwise
 DEFAULT_TICKS_PER_BEAT = 480
 NOTE_LENGTH_TICKS = 30  # drum notes are instantaneous; a short note keeps players happy
+# A set_tempo stores microseconds per beat in three bytes, so a file can hold only these tempi.
+MAX_TEMPO_US = 0xFFFFFF
+MIN_BPM, MAX_BPM = 60e6 / MAX_TEMPO_US, 60e6
 
 
 class MidiError(DexDrummerError):
@@ -130,6 +133,9 @@ def read_midi(path: str | Path, mapping: NoteMapping | str | None = None) -> Mid
             tick += msg.time
             kind = msg.type
             if kind == "set_tempo":
+                if msg.tempo <= 0:  # zero microseconds a beat: no time would pass (an infinite BPM)
+                    raise MidiError(path, f"a tempo of 0 microseconds per beat at tick {tick} (track "
+                                          f"{mid.tracks.index(track)}): not a playable tempo")
                 tempo_changes.append((tick, msg.tempo))
             elif kind == "note_on" and msg.channel == DRUM_CHANNEL:
                 if msg.velocity > 0:
@@ -180,6 +186,9 @@ def score_to_midi(score: Score, mapping: NoteMapping | str | None = None,
     back gives the same end time.
     """
     mapping = get_mapping(mapping)
+    if not MIN_BPM <= score.tempo_bpm <= MAX_BPM:
+        raise ScoreError(f"{score.name or 'the score'}: a tempo of {score.tempo_bpm:g} BPM cannot be written to MIDI "
+                         f"(a file holds {MIN_BPM:.2f} to {MAX_BPM:g} BPM)")
     tempo_us = int(mido.bpm2tempo(score.tempo_bpm))
     on = seconds_to_ticks(score.times, tempo_us, ticks_per_beat)
     end_tick = int(seconds_to_ticks(np.asarray([score.end_s]), tempo_us, ticks_per_beat)[0])

@@ -117,13 +117,18 @@ class Score:
         """The hits in ``[start_s, start_s + duration_s)``, shifted to start at 0."""
         if start_s < 0:
             raise ScoreError(f"segment start {start_s} must be >= 0")
+        if start_s > 0 and start_s >= self.end_s:
+            raise ScoreError(f"segment start {start_s:g} s is at or past the end of the song ({self.end_s:g} s)")
         if duration_s is None:
             duration_s = max(self.end_s - start_s, 0.0)
         if duration_s <= 0:
             raise ScoreError(f"segment duration {duration_s} must be positive")
         stop = start_s + duration_s
+        # A segment that reaches the song's end keeps a hit at the end itself: a file whose last note
+        # has no length ends exactly on it.
+        to_end = stop >= self.end_s
         hits = tuple(Hit(h.time_s - start_s, h.piece, h.velocity)
-                     for h in self.hits if start_s <= h.time_s < stop)
+                     for h in self.hits if start_s <= h.time_s and (h.time_s < stop or to_end))
         return Score(hits, self.name, self.tempo_bpm, duration_s)
 
     def remap(self, mapping: Mapping[str, str]) -> "Score":
