@@ -264,15 +264,32 @@ def _cmd_play(args: argparse.Namespace) -> int:
 
 
 def _cmd_train(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from omegaconf import OmegaConf
+
+    from dexdrummer.agents.checkpoint import load_checkpoint
     from dexdrummer.agents.ppo import train
+    from dexdrummer.agents.runs import TrainingInterrupted, resumed_config, run_of
     from dexdrummer.config import compose
     from dexdrummer.play import run_path
 
     # Training randomises the stage as the paper does unless told otherwise; evaluation never does.
     chosen = any(o.split("=", 1)[0].lstrip("+~") == "randomization" for o in args.overrides)
     cfg = compose(args.overrides if chosen else ["randomization=paper", *args.overrides])
-    out = run_path(cfg.get("out"), "train")  # train creates it once its config is known good
-    m = train(cfg, out)
+    if cfg.get("resume"):
+        # A resumed run continues in its own directory, with its own config.
+        run_cfg = OmegaConf.create(load_checkpoint(cfg.resume)["config"])
+        out = Path(cfg.out) if cfg.get("out") else run_of(cfg.resume)
+        cfg = resumed_config(run_cfg, args.overrides, cfg)
+        cfg.out = str(out)
+    else:
+        out = run_path(cfg.get("out"), "train")  # created once the run is known to start
+    try:
+        m = train(cfg, out)
+    except TrainingInterrupted as stop:
+        print(f"dexdrummer: interrupted: {stop}", file=sys.stderr)
+        return stop.exit_status
     f1 = f"evaluation F1 {m['f1']:.3f} (planner only {m.get('planner_only_f1', float('nan')):.3f}), " if m else ""
     print(f"trained: {f1}stick held {m.get('stick_hold_ratio', float('nan')):.2f} -> {out}")
     return 0

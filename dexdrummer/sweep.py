@@ -12,10 +12,13 @@ from __future__ import annotations
 
 import json
 import logging
+import os
 import sys
+import time
 import traceback
 from pathlib import Path
 
+from dexdrummer.agents.runs import TrainingInterrupted
 from dexdrummer.config import ConfigError, config_dir
 
 log = logging.getLogger(__name__)
@@ -96,6 +99,7 @@ def run_one(cfg) -> dict:
     from hydra.core.hydra_config import HydraConfig
     from omegaconf import OmegaConf, open_dict
 
+    _end_with_the_sweep()
     out = Path(HydraConfig.get().runtime.output_dir)
     if (out / "DONE").is_file():
         log.info("%s: finished before, skipped", out.name)
@@ -109,12 +113,21 @@ def run_one(cfg) -> dict:
             cfg = OmegaConf.merge(cfg, cfg.conditions[condition])
         with open_dict(cfg):
             cfg.out = str(out)
+            if (out / "checkpoints" / "last.pt").is_file():
+                # Stopped before (a killed sweep, a signal, a node lost): continue from its checkpoint
+                # rather than train again into the same logs.
+                log.info("%s: resuming from its checkpoint", out.name)
+                cfg.resume = str(out)
         if cfg.get("control") == "planner_only":
             metrics = _planner_only(cfg, out)
         else:
             from dexdrummer.agents.ppo import train
 
             metrics = train(cfg, out)
+    except TrainingInterrupted:
+        if _sweep_gone():
+            os._exit(143)  # its checkpoint is written; with no sweep to report to, nothing is left to do
+        raise
     except Exception as exc:  # a failed run must not stop the sweep
         (out / "error.txt").write_text(f"{type(exc).__name__}: {exc}\n\n{traceback.format_exc()}")
         log.error("%s failed: %s", out.name, exc)
@@ -138,6 +151,46 @@ def _planner_only(cfg, out: Path) -> dict:
     return metrics
 
 
+SWEEP_PID_ENV = "DEXDRUMMER_SWEEP_PID"
+_watching = False
+
+
+def _sweep_gone() -> bool:
+    """In a worker: whether the sweep's main process, its parent, has ended (the worker was reparented)."""
+    sweep_pid = os.environ.get(SWEEP_PID_ENV)
+    return bool(sweep_pid) and os.getppid() != int(sweep_pid)
+
+
+def _end_with_the_sweep(poll_s: float = 1.0) -> None:
+    """In a launcher's worker process: end this process when the sweep's main process is gone.
+
+    joblib's workers are children of the main process but outlive it when it is killed outright
+    (SIGKILL runs no cleanup), and finish their runs minutes later, orphaned. A daemon thread
+    polls the parent's pid (PR_SET_PDEATHSIG would fire when the thread that forked the worker
+    ends, which in loky's executor is not the main process's end) and sends this process SIGTERM,
+    which a training run answers with a checkpoint before it exits."""
+    global _watching
+    import signal
+    import threading
+
+    sweep_pid = os.environ.get(SWEEP_PID_ENV)
+    if _watching or not sweep_pid or int(sweep_pid) == os.getpid():
+        return  # not a worker (the basic launcher runs in the main process), or already watching
+    _watching = True
+
+    def watch() -> None:
+        while not _sweep_gone():
+            time.sleep(poll_s)
+        log.error("the sweep's main process %s is gone: ending this run", sweep_pid)
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(60)  # the run's handler writes its checkpoint; then nothing may keep this alive
+        os._exit(143)
+
+    if _sweep_gone():
+        os.kill(os.getpid(), signal.SIGTERM)
+    threading.Thread(target=watch, name="end-with-the-sweep", daemon=True).start()
+
+
 def launch(name: str, out: Path, overrides: list[str]) -> list[str]:
     """Runs the sweep in this process through ``hydra.main`` (hydra parses ``sys.argv``); returns
     the names of the runs that failed."""
@@ -148,8 +201,10 @@ def launch(name: str, out: Path, overrides: list[str]) -> list[str]:
     main = hydra.main(config_path=None, config_name=None, version_base="1.3")(run_one)
     argv = sys.argv
     sys.argv = [argv[0], *args]
+    os.environ[SWEEP_PID_ENV] = str(os.getpid())
     try:
         main()
     finally:
         sys.argv = argv
+        os.environ.pop(SWEEP_PID_ENV, None)
     return failed_runs(out)

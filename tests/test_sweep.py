@@ -1,9 +1,13 @@
 """Sweeps through hydra's launchers, relaunch after a kill, and the report built from the runs."""
 
+import os
+import signal
 import subprocess
 import sys
+import time
 
 import pytest
+import torch
 
 from dexdrummer.cli import main
 
@@ -41,17 +45,60 @@ def test_the_report_tabulates_each_condition_and_lists_the_missing(swept):
     assert (swept / "report" / "learning_curves.png").stat().st_size > 0
 
 
-@pytest.mark.slow
-def test_relaunching_a_killed_sweep_runs_only_what_is_missing(swept):
-    import shutil
+def _group_alive(pgid: int) -> list[int]:
+    """The live (not zombie) processes of a process group, from /proc."""
+    alive = []
+    for pid in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            fields = open(f"/proc/{pid}/stat").read().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[2]) == pgid and fields[0] != "Z":
+            alive.append(int(pid))
+    return alive
 
-    done = sorted(p for p in swept.iterdir() if (p / "DONE").is_file())
-    kept, killed = done
-    stamp = (kept / "DONE").stat().st_mtime_ns
-    shutil.rmtree(killed)  # as if the sweep had been killed before this run finished
-    assert main(["sweep", "smoke", f"out={swept}", "song=exercise_120,no_such_song", *FAST]) == 0
-    assert (killed / "DONE").is_file()
-    assert (kept / "DONE").stat().st_mtime_ns == stamp  # finished before: not run again
+
+def _wait_for(predicate, timeout, what):
+    t0 = time.monotonic()
+    while not predicate():
+        if time.monotonic() - t0 > timeout:
+            raise AssertionError(f"timed out waiting for {what}")
+        time.sleep(0.2)
+
+
+@pytest.mark.slow
+def test_a_killed_sweep_ends_its_workers_and_a_relaunch_resumes_its_runs(tmp_path):
+    out = tmp_path / "smoke"
+    args = ["sweep", "smoke", f"out={out}", "agent.total_frames=1280", "agent.frames_per_batch=64",
+            "agent.minibatch_size=32", "agent.eval_every_frames=640", "agent.checkpoint_every_frames=64",
+            "segment.duration_s=1.0"]
+    proc = subprocess.Popen([sys.executable, "-m", "dexdrummer.cli", *args], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, start_new_session=True)
+    try:
+        _wait_for(lambda: len(list(out.glob("*/checkpoints/last.pt"))) == 2, 300, "both runs' first checkpoints")
+        proc.kill()  # SIGKILL: the sweep's main process runs no cleanup at all
+        proc.wait()
+        # Its joblib workers notice and end (each with a checkpoint), instead of running on orphaned.
+        _wait_for(lambda: not _group_alive(proc.pid), 30, "the killed sweep's workers to end")
+    finally:
+        for pid in _group_alive(proc.pid):
+            os.kill(pid, signal.SIGKILL)
+    runs = sorted(p for p in out.iterdir() if p.is_dir())
+    assert len(runs) == 2 and not any((r / "DONE").is_file() for r in runs)
+    stopped_at = {r: torch.load(r / "checkpoints" / "last.pt", weights_only=False)["frames"] for r in runs}
+    assert all(0 < f < 1280 for f in stopped_at.values())
+
+    assert main(args) == 0  # the same command again
+    for r in runs:
+        assert (r / "DONE").is_file()
+        assert torch.load(r / "checkpoints" / "last.pt", weights_only=False)["frames"] == 1280
+        assert (r / "checkpoints" / f"step_{stopped_at[r]}.pt").is_file()  # continued, not started over
+        for csv in (r / "logs" / "scalars").rglob("*.csv"):
+            steps = [int(line.split(",")[0]) for line in csv.read_text().splitlines()]
+            assert steps == sorted(set(steps)), (csv.name, steps)  # every frame count once
+        steps = [int(line.split(",")[0]) for line in
+                 (r / "logs" / "scalars" / "train" / "reward_per_step.csv").read_text().splitlines()]
+        assert steps == list(range(64, 1281, 64))
 
 
 def test_the_slurm_launcher_config_composes():

@@ -12,13 +12,16 @@ from __future__ import annotations
 import json
 import logging
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import torch
 
 from dexdrummer.agents.checkpoint import load_checkpoint, save_checkpoint
 from dexdrummer.agents.evaluate import evaluate
 from dexdrummer.agents.models import make_actor, make_critic
+from dexdrummer.agents.runs import StopOnSignal, TrainingInterrupted, run_of, truncate_to
 from dexdrummer.agents.setup import (agent_config, make_eval_env, make_training_env, reward_config, task_configs,
                                      vecnorm_of)
 from dexdrummer.config import ConfigError
@@ -147,11 +150,14 @@ def train(cfg, out: Path) -> dict:
     seed = int(cfg.get("seed", 0))
     torch.manual_seed(seed)
     resume = _resume_path(cfg.get("resume"))
+    if resume is None and (out / "checkpoints" / "last.pt").is_file():
+        raise ConfigError(f"{out} already holds a run (checkpoints/last.pt): resume={out} continues it, another "
+                          "out= starts a new one")
     state = load_checkpoint(resume) if resume else None
-
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
     total = agent.frames_for(train_task.n_hands)
+    if state is not None and int(state["frames"]) >= total:
+        raise ConfigError(f"{resume}: already trained for {state['frames']} frames (total_frames {total})")
+
     env = make_training_env(train_task, reward, agent, costs, noise_std, seed)
     eval_env = make_eval_env(eval_task, reward, agent, costs, seed)
     obs_dim = env.observation_spec["observation"].shape[-1]
@@ -162,67 +168,115 @@ def train(cfg, out: Path) -> dict:
     optim = learner.optim
     frames = 0
     if state is not None:
-        frames = _restore(state, actor, critic, optim, env)
+        try:
+            frames = _restore(state, actor, critic, optim, env)
+        except ConfigError:
+            env.close(raise_if_closed=False)
+            eval_env.close(raise_if_closed=False)
+            raise
         log.info("resuming %s at %d frames", resume, frames)
-    if frames >= total:
-        raise ConfigError(f"{resume}: already trained for {frames} frames (total_frames {total})")
+    # Only now is the input known good: nothing in ``out`` changes before (a resume that does not
+    # fit must leave the run's record as it was).
+    out.mkdir(parents=True, exist_ok=True)
+    if state is None or out.resolve() == run_of(resume).resolve():
+        # Rows after the checkpoint (or, starting afresh, of an attempt that left none) are trained
+        # again: drop them rather than log those frames twice.
+        truncate_to(out, frames)
+    (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
     # Every environment's frames count: the collector's batch spans the workers.
     collector = Collector(env, actor, frames_per_batch=agent.frames_per_batch, total_frames=total - frames,
                           split_trajs=False, auto_register_policy_transforms=False)  # an MLP: no recurrent state
     group = cfg.get("experiment") or train_task.name
     loggers = make_loggers(str(cfg.get("logger", "csv")), out, out.name, group,
                            OmegaConf.to_container(cfg, resolve=True))
-    next_eval = (frames // agent.eval_every_frames + 1) * agent.eval_every_frames
-    next_ckpt = (frames // agent.checkpoint_every_frames + 1) * agent.checkpoint_every_frames
-    last_eval: dict = {}
-    episode_rewards: list[float] = []
     bar = tqdm(total=total, initial=frames, unit="frame", desc="training", disable=not cfg.get("progress", True))
-    t_batch = t_start = time.perf_counter()
+    run = _Run(collector, learner, env, eval_env, actor, critic, cfg, agent, out, loggers, bar, total, frames)
+    stop = StopOnSignal()
     try:
-        for batch in collector:
-            collect_s = time.perf_counter() - t_batch
-            t_learn = time.perf_counter()
-            mean = learner.learn(batch)
-            collector.update_policy_weights_()
-            learn_s = time.perf_counter() - t_learn
-            n = batch.numel()
-            frames += n
-            done = batch["next", "done"].squeeze(-1)
-            if done.any():
-                episode_rewards = batch["next", "episode_reward"][done].reshape(-1).tolist()
-            scalars = {"train/reward_per_step": batch["next", "reward"].mean(),
-                       "train/loss_objective": mean[0], "train/loss_critic": mean[1], "train/loss_entropy": mean[2],
-                       "train/frames_per_s": n / max(collect_s + learn_s, 1e-9),
-                       "train/collect_frames_per_s": n / max(collect_s, 1e-9),
-                       "train/learn_share": learn_s / max(collect_s + learn_s, 1e-9)}
-            if episode_rewards:
-                scalars["train/episode_reward"] = sum(episode_rewards) / len(episode_rewards)
-            _log(loggers, scalars, frames)
-            out_of_time = (agent.time_limit_min is not None
-                           and time.perf_counter() - t_start >= 60 * agent.time_limit_min)
-            if frames >= next_eval or frames >= total or out_of_time:
-                last_eval = _evaluate(eval_env, env, actor, out, frames, loggers,
-                                      video=frames >= total or out_of_time,
-                                      planner_only_f1=last_eval.get("planner_only_f1"))
-                next_eval += agent.eval_every_frames
-            if frames >= next_ckpt or frames >= total or out_of_time:
-                save_checkpoint(out, frames, actor, critic, optim, env, cfg)
-                next_ckpt += agent.checkpoint_every_frames
-            bar.update(n)
-            bar.set_postfix(fps=f"{scalars['train/frames_per_s']:.0f}",
-                            ep_reward=f"{scalars.get('train/episode_reward', float('nan')):.1f}",
-                            eval_f1=f"{last_eval.get('f1', float('nan')):.2f}")
-            t_batch = time.perf_counter()
-            if out_of_time:
-                log.info("time limit of %g min reached at %d frames", agent.time_limit_min, frames)
-                break
+        with stop.installed():
+            run.loop(stop, frames)
+    except StopOnSignal.Stop:
+        # The last complete batch's state: the policy, value and optimiser after its update.
+        save_checkpoint(out, run.frames, actor, critic, optim, env, cfg)
     finally:
         bar.close()
         collector.shutdown()
         if not eval_env.is_closed:
             eval_env.close()
     learning_curve_png(out)
-    return last_eval
+    if stop.signum is not None:
+        raise TrainingInterrupted(stop.signum, run.frames, out)
+    return run.last_eval
+
+
+@dataclass
+class _Run:
+    """The training loop and what it works with. ``frames`` and ``last_eval`` are its progress,
+    kept here so that a signal that ends the loop finds them."""
+
+    collector: Any
+    learner: PPOLearner
+    env: Any
+    eval_env: Any
+    actor: Any
+    critic: Any
+    cfg: Any
+    agent: Any
+    out: Path
+    loggers: list
+    bar: Any
+    total: int
+    frames: int = 0
+    last_eval: dict = field(default_factory=dict)
+
+    def loop(self, stop: StopOnSignal, frames: int) -> None:
+        agent, out, loggers = self.agent, self.out, self.loggers
+        self.frames = frames
+        next_eval = (frames // agent.eval_every_frames + 1) * agent.eval_every_frames
+        next_ckpt = (frames // agent.checkpoint_every_frames + 1) * agent.checkpoint_every_frames
+        episode_rewards: list[float] = []
+        t_batch = t_start = time.perf_counter()
+        for batch in self.collector:
+            # A signal during the update only marks the stop: a half-applied update is no state to save.
+            with stop.updating():
+                collect_s = time.perf_counter() - t_batch
+                t_learn = time.perf_counter()
+                mean = self.learner.learn(batch)
+                self.collector.update_policy_weights_()
+                learn_s = time.perf_counter() - t_learn
+                n = batch.numel()
+                frames += n
+                done = batch["next", "done"].squeeze(-1)
+                if done.any():
+                    episode_rewards = batch["next", "episode_reward"][done].reshape(-1).tolist()
+                scalars = {"train/reward_per_step": batch["next", "reward"].mean(),
+                           "train/loss_objective": mean[0], "train/loss_critic": mean[1],
+                           "train/loss_entropy": mean[2],
+                           "train/frames_per_s": n / max(collect_s + learn_s, 1e-9),
+                           "train/collect_frames_per_s": n / max(collect_s, 1e-9),
+                           "train/learn_share": learn_s / max(collect_s + learn_s, 1e-9)}
+                if episode_rewards:
+                    scalars["train/episode_reward"] = sum(episode_rewards) / len(episode_rewards)
+                _log(loggers, scalars, frames)
+                out_of_time = (agent.time_limit_min is not None
+                               and time.perf_counter() - t_start >= 60 * agent.time_limit_min)
+                if frames >= next_eval or frames >= self.total or out_of_time:
+                    self.last_eval = _evaluate(self.eval_env, self.env, self.actor, out, frames, loggers,
+                                               video=frames >= self.total or out_of_time,
+                                               planner_only_f1=self.last_eval.get("planner_only_f1"))
+                    next_eval += agent.eval_every_frames
+                if frames >= next_ckpt or frames >= self.total or out_of_time:
+                    save_checkpoint(out, frames, self.actor, self.critic, self.learner.optim, self.env, self.cfg)
+                    next_ckpt += agent.checkpoint_every_frames
+                self.frames = frames
+                self.bar.update(n)
+                self.bar.set_postfix(fps=f"{scalars['train/frames_per_s']:.0f}",
+                                     ep_reward=f"{scalars.get('train/episode_reward', float('nan')):.1f}",
+                                     eval_f1=f"{self.last_eval.get('f1', float('nan')):.2f}")
+            t_batch = time.perf_counter()
+            if out_of_time:
+                log.info("time limit of %g min reached at %d frames", agent.time_limit_min, frames)
+                break
 
 
 def _evaluate(eval_env, train_env, actor, out: Path, frames: int, loggers, video: bool = False,

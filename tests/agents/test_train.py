@@ -71,14 +71,6 @@ def test_eval_writes_what_play_writes(trained, tmp_path):
     assert m["frames"] == 128 and m["song"] == "exercise_120" and 0.0 <= m["f1"] <= 1.0
 
 
-@pytest.mark.slow
-def test_resume_continues_from_the_last_checkpoint(trained, tmp_path):
-    out = tmp_path / "resumed"
-    assert main(["train", *TINY, "agent.total_frames=192", f"resume={trained}", f"out={out}"]) == 0
-    assert (out / "checkpoints" / "step_192.pt").is_file()
-    assert not (out / "checkpoints" / "step_64.pt").exists()  # the first 128 frames were not trained again
-
-
 def test_the_paper_preset_is_the_papers_scale():
     from dexdrummer.agents.setup import agent_config
     from dexdrummer.config import compose
