@@ -23,7 +23,9 @@ def test_play_writes_metrics_midi_timeline_video_and_config(tmp_path, capsys):
     for key in ("precision", "recall", "f1", "per_piece", "mean_abs_timing_error_s", "stick_hold_ratio",
                 "stick_tip_trajectory_error_m", "arm_energy", "max_arm_speed_ratio", "arm_speed_over_limit"):
         assert key in m
-    assert m["n_reference"] == 4 and 0.0 <= m["f1"] <= 1.0 and m["stick_hold_ratio"] == 1.0
+    # The planner plays the exercise's first four strokes exactly (deterministic; the README's table).
+    assert m["n_reference"] == m["n_played"] == m["n_matched"] == 4
+    assert m["f1"] == 1.0 and m["stick_hold_ratio"] == 1.0
     assert m["arm_energy"] > 0 and m["stick_tip_trajectory_error_m"] < 0.05
     # The reward terms were logged along the way: the drum-hit term counts the matched hits.
     terms = m["reward_terms_sum"]
@@ -61,7 +63,9 @@ def test_play_all_tabulates_each_song_in_its_own_run_directory(tmp_path, capsys)
     assert [r["song"] for r in rows] == ["exercise_60", "ccdd"]
     assert [r["task"] for r in rows] == ["unimanual_exercise", "unimanual_two_drum"]
     for r in rows:
-        assert (out / r["song"] / "metrics.json").is_file() and 0.0 <= r["f1"] <= 1.0
+        assert (out / r["song"] / "metrics.json").is_file()
+        metrics = json.loads((out / r["song"] / "metrics.json").read_text())
+        assert r["f1"] == metrics["f1"] == 1.0 and r["n_reference"] == metrics["n_reference"] == 2, r
     table = (out / "table.md").read_text()
     assert table.count("\n") == 4 and "| exercise_60 | unimanual_exercise |" in table
     assert "table.md" in capsys.readouterr().out

@@ -29,8 +29,10 @@ def test_training_leaves_config_scalars_checkpoints_and_evaluations(trained):
         assert rows and all(len(r.split(",")) == 2 for r in rows), name
     assert {p.name for p in (trained / "checkpoints").iterdir()} >= {"step_64.pt", "step_128.pt", "last.pt"}
     evaluation = json.loads((trained / "eval" / "step_128.json").read_text())
-    assert evaluation["frames"] == 128 and 0.0 <= evaluation["f1"] <= 1.0
-    assert 0.0 <= evaluation["planner_only_f1"] <= 1.0 and "stick_hold_ratio" in evaluation
+    # A policy 128 frames old is still the planner with a near-zero residual: it plays the two
+    # strokes of the segment as the planner does, and the planner-only episode is exactly `play`'s.
+    assert evaluation["frames"] == 128 and evaluation["f1"] == 1.0 and evaluation["n_reference"] == 2
+    assert evaluation["planner_only_f1"] == 1.0 and evaluation["stick_hold_ratio"] == 1.0
     assert (trained / "learning_curve.png").stat().st_size > 0
 
 
@@ -68,7 +70,20 @@ def test_eval_writes_what_play_writes(trained, tmp_path):
     for name in ("metrics.json", "played.mid", "timeline.png", "video.mp4", "config.yaml"):
         assert (out / name).is_file() and (out / name).stat().st_size > 0, name
     m = json.loads((out / "metrics.json").read_text())
-    assert m["frames"] == 128 and m["song"] == "exercise_120" and 0.0 <= m["f1"] <= 1.0
+    assert m["frames"] == 128 and m["song"] == "exercise_120"
+    # The evaluation is deterministic: eval of the checkpoint scores what training's evaluation did.
+    during = json.loads((trained / "eval" / "step_128.json").read_text())
+    assert (m["f1"], m["n_played"], m["n_matched"]) == (during["f1"], during["n_played"], during["n_matched"])
+    assert m["stick_tip_trajectory_error_m"] == pytest.approx(during["stick_tip_trajectory_error_m"], rel=1e-6)
+
+
+@pytest.mark.slow
+def test_the_zero_residual_is_the_planner_alone(trained, tmp_path):
+    played = tmp_path / "play"
+    assert main(["play", "preset=smoke", "segment.duration_s=1.0", "video=false", f"out={played}"]) == 0
+    planner = json.loads((played / "metrics.json").read_text())
+    during = json.loads((trained / "eval" / "step_128.json").read_text())
+    assert during["planner_only_f1"] == planner["f1"] == 1.0 and planner["n_reference"] == 2
 
 
 def test_the_paper_preset_is_the_papers_scale():

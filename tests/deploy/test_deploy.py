@@ -220,7 +220,9 @@ def test_the_closed_loop_plays_a_short_song_on_the_twin_and_scores_it(deployed):
 
     metrics = json.loads((deployed / "metrics.json").read_text())
     assert metrics["completed"] and metrics["stop_reason"] is None and metrics["mode"] == "closed"
-    assert metrics["n_reference"] > 0 and metrics["n_played"] > 0 and 0 < metrics["f1"] <= 1
+    # A policy 128 frames from the planner (a near-zero residual) plays ccdd's first 2 s as the
+    # planner does, latency and noise notwithstanding: both strokes, nothing else.
+    assert metrics["n_reference"] == metrics["n_played"] == 2 and metrics["f1"] == 1.0
     assert metrics["latency_ms"] == 20 and metrics["noise_std"] == 0.005
     assert len(read_midi(deployed / "played.mid").score) == metrics["n_played"]
     with open(deployed / "timing.csv") as f:
@@ -233,11 +235,22 @@ def test_the_closed_loop_plays_a_short_song_on_the_twin_and_scores_it(deployed):
 @pytest.mark.slow
 def test_the_timing_summary_has_period_latency_and_overrun_figures(deployed):
     timing = json.loads((deployed / "timing.json").read_text())
-    for key in ("period_mean_ms", "period_std_ms", "period_max_abs_dev_ms", "policy_latency_mean_ms",
-                "policy_latency_p95_ms", "compute_mean_ms", "compute_p95_ms"):
-        assert isinstance(timing[key], float) and timing[key] >= 0, key
     assert timing["period_target_ms"] == 50  # the figures themselves are measured, never asserted (DEVELOPERS.md)
-    assert timing["overruns"] >= 0 and isinstance(timing["period_within_tolerance"], bool)
+    # ... but they must be the figures of the ticks logged in timing.csv.
+    with open(deployed / "timing.csv") as f:
+        rows = list(csv.DictReader(f))
+    periods = np.array([float(r["period_ms"]) for r in rows[1:]])  # the first tick has no period
+    compute = np.array([float(r["compute_ms"]) for r in rows])
+    policy = np.array([float(r["policy_ms"]) for r in rows])
+    dev = np.abs(periods - 50.0)
+    assert timing["period_mean_ms"] == pytest.approx(periods.mean(), abs=1e-3)
+    assert timing["period_std_ms"] == pytest.approx(periods.std(), abs=1e-3)
+    assert timing["period_max_abs_dev_ms"] == pytest.approx(dev.max(), abs=1e-3)
+    assert timing["period_within_tolerance"] == bool(dev.max() <= timing["period_tolerance_ms"])
+    assert timing["compute_mean_ms"] == pytest.approx(compute.mean(), abs=1e-3)
+    assert timing["compute_p95_ms"] == pytest.approx(np.percentile(compute, 95), abs=1e-2)
+    assert timing["policy_latency_mean_ms"] == pytest.approx(policy.mean(), abs=1e-3)
+    assert timing["overruns"] == int((compute > 50.0).sum())
     assert timing["completed"] and timing["stop_reason"] is None and timing["n_ticks"] == 60
     assert 0 < timing["policy_latency_mean_ms"] <= timing["compute_mean_ms"]
 

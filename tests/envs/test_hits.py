@@ -1,5 +1,7 @@
 """Hit detection: one hit per strike, at the right time, on the right piece, at a plausible speed."""
 
+from dataclasses import replace
+
 import mujoco
 import numpy as np
 import pytest
@@ -97,8 +99,42 @@ def test_a_stick_resting_on_a_head_is_one_hit(bimanual_env):
     assert len([x for x in task.played if x.piece == "snare"]) == 1
 
 
+def _strike(env, hand, piece, strikes):
+    """Scripted strokes on ``piece`` (strikes at 1.25, 1.75, ... s), then a second of holding."""
+    task, physics = env.task, env.physics
+    stroke = plan_stroke(task, physics, hand, piece, lift=0.12, press=0.03)
+    hold = task.hold_action().reshape(task.n_hands, -1)
+    start = task.settled.qpos[task._arm_joint_qadr[hand]]
+    task.set_stick_kit_contact(physics, False)
+    for k in range(int(round((1.0 + 0.5 * strikes) / 0.05))):
+        t = (k + 1) * 0.05
+        q = start + (stroke.q_top - start) * t if t < 1.0 else stroke_targets(
+            stroke, np.array([t - 1.0 + 0.25]), 2.0, 0.8 * SERVO_LAG_S)[0]
+        if t >= 1.0:
+            task.set_stick_kit_contact(physics, True)
+        action = hold.copy()
+        action[hand, :7] = task.normalise_arm(np.stack([q, q]))[hand]
+        env.step(action.reshape(-1))
+
+
 def test_played_hits_are_a_score(bimanual_env):
+    from dexdrummer.music.metrics import match_hits
+    from dexdrummer.music.score import Score
+
     env = bimanual_env
     env.reset()
-    assert len(env.task.played_score()) == 0
-    assert env.task.played_score().end_s == pytest.approx(env.task.episode_s)
+    task = env.task
+    assert len(task.played_score()) == 0  # a reset forgets the last episode's hits
+    _strike(env, 1, "snare", 2)
+    score = task.played_score()
+    assert isinstance(score, Score) and score.end_s == pytest.approx(task.episode_s)
+    # The score is the detector's hits, in order, each with its piece, time and speed's velocity.
+    assert [(h.time_s, h.piece, h.velocity) for h in score] == \
+        [(x.time_s, x.piece, x.velocity) for x in task.played]
+    assert [h.piece for h in score] == ["snare", "snare"]
+    assert np.allclose(score.times, [1.25, 1.75], atol=0.05)
+    # Scored against strikes at the stroke bottoms, both match.
+    target = Score(tuple(replace(h, time_s=t) for h, t in zip(score, (1.25, 1.75))), "target", 120.0, score.end_s)
+    assert match_hits(target, score).f1 == 1.0
+    env.reset()
+    assert len(task.played_score()) == 0

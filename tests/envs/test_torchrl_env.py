@@ -64,18 +64,33 @@ def test_same_seed_same_rollout():
     assert not torch.equal(a, c)
 
 
-def test_parallel_env_steps_two_workers():
-    env = make_parallel_env(load_task_config(name="unimanual_exercise"), 2)
+def test_parallel_env_steps_two_workers_as_two_separate_envs_would():
+    cfg = load_task_config(name="unimanual_exercise")
+    single = make_env(cfg, seed=0)
+    env = make_parallel_env(cfg, 2)
     try:
         env.set_seed(0)
         td = env.reset()
+        ref = single.reset()
         assert td["observation"].shape == (2, 79)
-        td["action"] = torch.zeros(2, 27)
-        td = env.step(td)
-        assert td["next", "observation"].shape == (2, 79)
-        assert td["next", "info", "stick_tip_pos"].shape == (2, 1, 3)
+        assert torch.equal(td["observation"][0], ref["observation"]) and torch.equal(td["observation"][1],
+                                                                                      ref["observation"])
+        hold = single.base_env.hold_action()
+        # Worker 0 holds; worker 1 moves its first arm joint: each steps its own stage.
+        moved = hold.clone()
+        moved[0] = (moved[0] + 0.5).clamp(-1, 1)
+        for _ in range(3):
+            td["action"] = torch.stack([hold, moved])
+            td = env.step(td)["next"].clone()
+            ref["action"] = hold
+            ref = single.step(ref)["next"].clone()
+        assert torch.allclose(td["observation"][0], ref["observation"], atol=1e-6)
+        assert torch.allclose(td["info", "stick_tip_pos"][0], ref["info", "stick_tip_pos"], atol=1e-9)
+        assert (td["observation"][1] - td["observation"][0]).abs().max() > 1e-2
+        assert td["info", "stick_tip_pos"].shape == (2, 1, 3)
     finally:
         env.close()
+        single.close()
 
 
 def test_episode_ends_with_the_song():

@@ -155,8 +155,14 @@ def test_random_bytes_raise_midi_error_or_parse(tmp_path, data, header):
         read = read_midi(path)
     except MidiError as exc:
         assert str(exc).startswith(str(path)) and "\n" not in str(exc)
-    else:
-        assert isinstance(read.score, Score)
+        if not header and data[:4] != b"MThd":
+            assert exc.problem in ("truncated MIDI file", "not a MIDI file (no MThd header)"), exc.problem
+        return
+    # Bytes without a header never parse; what does parse, mido reads the same way: every drum
+    # note-on is a hit or counted as dropped.
+    assert header or data[:4] == b"MThd"
+    ons = [m for t in mido.MidiFile(path).tracks for m in t if m.type == "note_on" and m.channel == 9 and m.velocity]
+    assert len(read.score) + sum(read.dropped.values()) == len(ons) > 0
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -164,11 +170,13 @@ def test_random_bytes_raise_midi_error_or_parse(tmp_path, data, header):
 def test_truncations_of_a_real_file_never_escape(tmp_path, cut):
     source = GROOVE_DIR / "drummer5__session2__7_neworleans-secondline_124_beat_4-4.mid"
     path = tmp_path / "cut.mid"
-    path.write_bytes(source.read_bytes()[:cut])
-    try:
+    data = source.read_bytes()
+    assert cut < len(data)
+    path.write_bytes(data[:cut])
+    # Every cut of this file ends inside a chunk that its header says is longer: never a score.
+    with pytest.raises(MidiError) as info:
         read_midi(path)
-    except MidiError:
-        pass
+    assert info.value.problem == "truncated MIDI file" and str(info.value).startswith(str(path))
 
 
 def test_hit_velocity_and_piece_survive_through_the_default_mapping(tmp_path):
