@@ -222,7 +222,7 @@ def warn_if_long(task_cfg) -> None:
     score, _ = build_score(task_cfg, load_kit_layout(task_cfg.kit).piece_names)
     seconds = score.end_s + task_cfg.tail_s
     if seconds >= LONG_PERFORMANCE_S:
-        log.warning("%s: %d hits over %.0f s (%.1f hits/s); planning and playing take about that long or longer "
+        log.warning("%s: %d hits over %.0f s (%.2f hits/s); planning and playing take about that long or longer "
                     "here, with progress logged every tenth (segment.duration_s=S plays a part)", score.name,
                     len(score), seconds, len(score) / max(score.end_s, 1e-9))
 

@@ -111,6 +111,14 @@ def test_eval_refuses_unknown_keys_and_another_task(capsys, trained, tmp_path):
 
 
 @pytest.mark.slow
+def test_deploy_refuses_unknown_keys(capsys, trained, tmp_path):
+    out = tmp_path / "deploy"
+    rc = main(["deploy", f"checkpoint={trained}", "nosuch.key=1", f"out={out}"])
+    _one_error_line(capsys, rc, "unknown key nosuch.key")
+    assert not out.exists()
+
+
+@pytest.mark.slow
 def test_export_policy_into_a_directory_is_one_line(capsys, trained, tmp_path):
     rc = main(["export-policy", f"checkpoint={trained}", f"out={tmp_path}"])
     _one_error_line(capsys, rc, "is a directory: out= names the policy file")
@@ -149,3 +157,58 @@ def test_report_warns_when_runs_have_no_evaluation(capsys, caplog, tmp_path):
     with caplog.at_level("WARNING", logger="dexdrummer.report"):
         assert main(["report", str(tmp_path)]) == 0
     assert "a: no evaluation yet" in caplog.text and "none of its 1 runs has an evaluation" in caplog.text
+
+
+def test_report_lists_a_run_that_failed_before_writing_its_config(tmp_path):
+    _run_dir(tmp_path, "grasp=fixed")
+    failed = tmp_path / "grasp=reactive"
+    (failed / ".hydra").mkdir(parents=True)
+    (failed / ".hydra" / "config.yaml").write_text("grasp: reactive\nagent: {lr: abc}\n")
+    (failed / "error.txt").write_text("ConfigError: agent.lr must be a number, not 'abc'\n\nTraceback ...")
+    assert main(["report", str(tmp_path)]) == 0
+    report = (tmp_path / "report" / "report.md").read_text()
+    assert "2 runs (1 done, 1 failed)" in report
+    assert "- failed: `grasp=reactive`: ConfigError: agent.lr must be a number, not 'abc'" in report
+    summary = (tmp_path / "report" / "summary.csv").read_text().splitlines()
+    assert any(line.startswith("grasp=reactive,failed,") for line in summary)
+
+
+def test_a_sweep_whose_runs_fail_exits_1_naming_them(capsys, monkeypatch, tmp_path):
+    import dexdrummer.sweep as sweep
+
+    monkeypatch.setattr(sweep, "launch", lambda name, out, overrides: ["grasp=fixed,song=x", "grasp=reactive,song=x"])
+    assert main(["sweep", "smoke", f"out={tmp_path}"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["dexdrummer: error: 2 runs failed (see each error.txt): grasp=fixed,song=x, grasp=reactive,song=x"]
+
+
+def test_failed_runs_are_those_whose_last_attempt_left_an_error(tmp_path):
+    from dexdrummer.sweep import failed_runs
+
+    for name, files in {"a": ["DONE"], "b": ["error.txt"], "c": ["config.yaml"]}.items():
+        (tmp_path / name).mkdir()
+        for f in files:
+            (tmp_path / name / f).write_text("x")
+    assert failed_runs(tmp_path) == ["b"]
+
+
+def test_a_long_performance_is_announced_and_logs_its_progress(caplog, monkeypatch):
+    import dexdrummer.play as play
+    from dexdrummer.envs.torchrl_env import load_task_config, make_env
+
+    cfg = load_task_config(["song=exercise_60", "tempo_scale=30"], name="unimanual_exercise")  # 150 s
+    with caplog.at_level("WARNING", logger="dexdrummer.play"):
+        play.warn_if_long(cfg)
+    assert "exercise_60: 5 hits over 151 s (0.03 hits/s)" in caplog.text and "segment.duration_s=S plays a part" in caplog.text
+    caplog.clear()
+    short = load_task_config(["song=exercise_60", "segment.duration_s=1.0"], name="unimanual_exercise")
+    play.warn_if_long(short)
+    assert caplog.text == ""
+    # Progress: a line at every tenth of a performance counted as long (here a 2 s one).
+    monkeypatch.setattr(play, "LONG_PERFORMANCE_S", 1.0)
+    env = make_env(short, seed=0)
+    hold = env.base_env.hold_action()
+    with caplog.at_level("INFO", logger="dexdrummer.play"):
+        play.perform(env, lambda td, k: td.set("action", hold), progress=True)
+    lines = [r.getMessage() for r in caplog.records if r.getMessage().startswith("played ")]
+    assert len(lines) == 10 and lines[0].startswith("played 4 of 40 steps (10%)"), lines

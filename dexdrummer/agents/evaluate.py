@@ -59,7 +59,7 @@ def evaluate(env, actor, baseline: bool = True, frames: list | None = None) -> d
     return {**metrics, **extra}
 
 
-def _checked_overrides(run_cfg, overrides_cfg):
+def checked_run_overrides(run_cfg, overrides_cfg):
     """The command line's changes to a run's config, refused where they name a key the run does
     not have (a misspelling would otherwise evaluate the run unchanged) or swap its task group
     (``task=NAME`` would put a name where the task's values are; its own name is a no-op)."""
@@ -69,7 +69,7 @@ def _checked_overrides(run_cfg, overrides_cfg):
     if task is not None and not hasattr(task, "keys"):
         trained_on = run_cfg.task.get("name")
         if str(task) != trained_on:
-            raise ConfigError(f"the checkpoint was trained on task {trained_on}, not {task}: eval runs a policy "
+            raise ConfigError(f"the checkpoint was trained on task {trained_on}, not {task}: a policy runs "
                               "on its own task (task.KEY=VALUE changes the task's values)")
         overrides_cfg = overrides_cfg.copy()
         del overrides_cfg["task"]
@@ -96,7 +96,7 @@ def run_eval(cfg, overrides_cfg=None) -> dict:
     t0 = time.perf_counter()
     # The run's own config, with what this command line changes on top (song, segment, ...).
     run_cfg = OmegaConf.create(state["config"])
-    overrides_cfg = _checked_overrides(run_cfg, overrides_cfg or OmegaConf.create({}))
+    overrides_cfg = checked_run_overrides(run_cfg, overrides_cfg or OmegaConf.create({}))
     run_cfg = OmegaConf.merge(run_cfg, overrides_cfg)
     agent = agent_config(run_cfg)
     _, eval_task, _ = task_configs(run_cfg)

@@ -487,6 +487,7 @@ def deploy(own: Mapping[str, str], run_overrides=None, deploy_overrides: Sequenc
     from omegaconf import OmegaConf
 
     from dexdrummer.agents.checkpoint import load_checkpoint
+    from dexdrummer.agents.evaluate import checked_run_overrides
     from dexdrummer.agents.setup import task_configs
     from dexdrummer.config import ConfigError
     from dexdrummer.deploy.export import export_policy, load_policy
@@ -513,7 +514,8 @@ def deploy(own: Mapping[str, str], run_overrides=None, deploy_overrides: Sequenc
     settings = TwinSettings.from_dict(twin_cfg)
     state = load_checkpoint(own["checkpoint"])
     t0 = time.perf_counter()
-    run_cfg = OmegaConf.merge(OmegaConf.create(state["config"]), run_overrides or {})
+    run_cfg = OmegaConf.create(state["config"])
+    run_cfg = OmegaConf.merge(run_cfg, checked_run_overrides(run_cfg, run_overrides or OmegaConf.create({})))
     _, task_cfg, _ = task_configs(run_cfg)
     costs = arm_costs(run_cfg)
     out = run_dir(own.get("out"), "deploy")
