@@ -35,13 +35,27 @@ def group_options(group: str) -> list[str]:
     return sorted(p.stem for p in path.glob("*.yaml")) if path.is_dir() else []
 
 
+def config_groups() -> list[str]:
+    """The groups the root config composes (its defaults list: task, planner, ..., preset). Other
+    folders of ``conf/`` (``mapping/``, ``kit/``) hold files that keys name, not groups."""
+    import yaml
+
+    defaults = yaml.safe_load((config_dir() / "config.yaml").read_text()).get("defaults") or []
+    groups = []
+    for entry in defaults:
+        if isinstance(entry, dict):
+            groups += [str(k).removeprefix("optional ").removeprefix("override ").strip() for k in entry]
+    return groups
+
+
 def check_group_choices(overrides: Sequence[str]) -> None:
     """Every ``GROUP=OPTION`` names an option that exists. Hydra checks this itself except for an
     optional group (``optional preset``), where a misspelt option silently composes nothing."""
+    groups = config_groups()
     for o in overrides:
         key, sep, value = o.partition("=")
         group = key.lstrip("+~")
-        options = group_options(group) if sep and "." not in group and "/" not in group else []
+        options = group_options(group) if sep and group in groups else []
         if options and value not in ("null", "") and value not in options:
             raise ConfigError(f"no {group} {value!r} (options: {', '.join(options)})")
 

@@ -212,3 +212,11 @@ def test_a_long_performance_is_announced_and_logs_its_progress(caplog, monkeypat
         play.perform(env, lambda td, k: td.set("action", hold), progress=True)
     lines = [r.getMessage() for r in caplog.records if r.getMessage().startswith("played ")]
     assert len(lines) == 10 and lines[0].startswith("played 4 of 40 steps (10%)"), lines
+
+
+def test_only_the_composed_groups_have_their_options_checked():
+    from dexdrummer.config import ConfigError, check_group_choices
+
+    check_group_choices(["task=unimanual_exercise", "preset=null", "mapping=my_kit.yaml", "kit=anything"])
+    with pytest.raises(ConfigError, match="no randomization 'papr' \\(options: none, paper\\)"):
+        check_group_choices(["randomization=papr"])

@@ -312,11 +312,13 @@ def test_a_tick_longer_than_the_period_stops_the_loop(exported, task_cfg, twin_c
         if robot.steps == 3:
             import time
 
-            time.sleep(2.5 * stage.dt)  # a frame that comes late
+            time.sleep(10 * stage.dt)  # a frame that comes very late
         return frame()
 
     robot.camera_frame = slow_frame
-    result = run_closed_loop(*exported, stage, robot, _tracker(robot, twin_cfg), LoopConfig(overrun_factor=2.0))
+    # The threshold is well above what a busy machine does to an ordinary tick: tick 0 (the first
+    # render) took 100 ms under a parallel test run and tripped a 2x threshold before tick 3 came.
+    result = run_closed_loop(*exported, stage, robot, _tracker(robot, twin_cfg), LoopConfig(overrun_factor=6.0))
     assert result.stop_reason.startswith("overrun: tick 3") and robot.holding
     robot.close()
 
