@@ -156,9 +156,9 @@ _watching = False
 
 
 def _sweep_gone() -> bool:
-    """In a worker: whether the sweep's main process, its parent, has ended (the worker was reparented)."""
-    sweep_pid = os.environ.get(SWEEP_PID_ENV)
-    return bool(sweep_pid) and os.getppid() != int(sweep_pid)
+    """In a local worker: whether the sweep's main process, its parent, has ended (the worker was
+    reparented)."""
+    return _watching and os.getppid() != int(os.environ[SWEEP_PID_ENV])
 
 
 def _end_with_the_sweep(poll_s: float = 1.0) -> None:
@@ -174,8 +174,10 @@ def _end_with_the_sweep(poll_s: float = 1.0) -> None:
     import threading
 
     sweep_pid = os.environ.get(SWEEP_PID_ENV)
-    if _watching or not sweep_pid or int(sweep_pid) == os.getpid():
-        return  # not a worker (the basic launcher runs in the main process), or already watching
+    if _watching or not sweep_pid or int(sweep_pid) == os.getpid() or os.getppid() != int(sweep_pid):
+        # Already watching; or not a local worker: the basic launcher runs the jobs in the main
+        # process, and a SLURM job (which inherits the environment) is no child of the sweep.
+        return
     _watching = True
 
     def watch() -> None:
@@ -186,8 +188,6 @@ def _end_with_the_sweep(poll_s: float = 1.0) -> None:
         time.sleep(60)  # the run's handler writes its checkpoint; then nothing may keep this alive
         os._exit(143)
 
-    if _sweep_gone():
-        os.kill(os.getpid(), signal.SIGTERM)
     threading.Thread(target=watch, name="end-with-the-sweep", daemon=True).start()
 
 

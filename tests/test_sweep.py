@@ -153,3 +153,18 @@ def test_the_report_reads_runs_from_a_wandb_project(tmp_path):
     assert "| fixed | 1 | 0.40 |" in report and "| reactive | 1 | 0.80 |" in report
     assert "easy: 0.80 / 0.40 = 2.00x" in report  # the ratio of the final evaluations' F1
     assert (tmp_path / "r" / "learning_curves.png").is_file()
+
+
+def test_only_a_child_of_the_sweep_watches_it(monkeypatch):
+    import dexdrummer.sweep as sweep
+
+    monkeypatch.setattr(sweep, "_watching", False)
+    # A SLURM job inherits the sweep's environment but is no child of it: it must not end itself.
+    not_parent = os.getppid() + 1 if os.getppid() != 1 else 2
+    monkeypatch.setenv(sweep.SWEEP_PID_ENV, str(not_parent))
+    sweep._end_with_the_sweep()
+    assert not sweep._watching and not sweep._sweep_gone()
+    # The basic launcher runs the jobs in the sweep's own process.
+    monkeypatch.setenv(sweep.SWEEP_PID_ENV, str(os.getpid()))
+    sweep._end_with_the_sweep()
+    assert not sweep._watching
