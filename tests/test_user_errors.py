@@ -45,7 +45,7 @@ def _drum_file(path, notes, tempo=500_000, last_note_length=30):
     (["play", "task.lookahead=x"], "task.lookahead must be a whole number"),
     (["play", "song="], "no song given"),
     (["play", "segment.start_s=1000"], "segment start 1000 s is at or past the end of the song (20 s)"),
-    (["grasp-check", "task=unimanual_exercise", "duration_s=0"], "duration_s must be a positive number"),
+    (["grasp-check", "task=unimanual_exercise", "duration_s=0"], "duration_s must be positive, not '0'"),
     (["grasp-check", "task=unimanual_exercise", "duration_s=abc"], "duration_s must be a number, not 'abc'"),
     (["grasp-check", "task=unimanual_exercise", "duration_s=1.2"], "must leave a strike after the 1 s ramp"),
     (["sweep", "smoke", "nosuch.key=1"], "unknown key 'nosuch.key'"),

@@ -40,10 +40,11 @@ START_REACH = (0.57, 0.055, 0.615)  # forward, inward of the arm's base, height 
 START_HEIGHT = 0.12  # the stick tip starts this far above that point
 START_PITCH_DEG = 25.0  # and points down toward the kit by this much
 READY_Q = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.785])
-# Hand links whose contact with the stick is sensed: thumb tip, index middle and tip, then the tips of
-# the middle, ring and little fingers (SongTask._fingers maps them onto the five fingers).
-GRIP_LINKS = ("1_4", "2_3", "2_4", "3_4", "4_4", "5_4")
-_FINGER_LINK_A, _FINGER_LINK_B = [0, 1, 3, 4, 5], [0, 2, 3, 4, 5]  # GRIP_LINKS columns per finger
+# Hand links whose contact with the stick is sensed: the thumb's distal link (with its pad), then the
+# middle phalanx and distal link of each finger, which is where a wrapped finger meets the shaft
+# (SongTask._fingers maps them onto the five fingers; they are grouped by finger).
+GRIP_LINKS = ("1_4", "2_3", "2_4", "3_3", "3_4", "4_3", "4_4", "5_3", "5_4")
+_FINGER_FIRST_LINK = [0, 1, 3, 5, 7]  # where each finger's columns start in GRIP_LINKS
 
 
 def observation_dims(n_hands: int, lookahead: int) -> dict[str, int]:
@@ -219,6 +220,9 @@ class SongTask(composer.Task):
         assert np.all(np.diff(grip_adr.reshape(-1)) == 1)
         self._grip_slice = slice(int(grip_adr.min()), int(grip_adr.max()) + 1)
         self._grip_count = np.zeros(grip_adr.size)
+        # Per hand and finger, how many PD samples (10 ms) since the episode began found it touching.
+        self.contact_samples = np.zeros((self.n_hands, 5))
+        self.pd_samples = 0
         # The arms' joint speeds over the Panda's limits, the peak of each step's PD samples: MuJoCo
         # has no joint velocity limit, so the stage measures what a real Panda would refuse.
         self._inv_speed_limit = 1.0 / panda.DQ_MAX
@@ -271,17 +275,25 @@ class SongTask(composer.Task):
         return np.array(points)
 
     def _settle(self, physics) -> grasp_lib.SettledGrasp:
-        """Close the fingers on welded sticks, release, wait until still, relock (grasp_probe.md)."""
+        """Close the fingers on welded sticks, release, wait until still, then set the squeeze that
+        every episode starts from (``GraspSpec.squeeze``: relocked stiff, or a set torque)."""
         m, d = physics.model, physics.data
         spec_of = [self.grasp_spec if h == 0 else self.grasp_spec.mirrored() for h in range(self.n_hands)]
         q_arm = self._start_pose(physics)
         flex = grasp_lib.FLEX_MASK
         for h in range(self.n_hands):
+            spec = spec_of[h]
             d.qpos[self._arm_joint_qadr[h]] = q_arm[h]
             d.ctrl[self._arm_act[h]] = q_arm[h]
-            d.qpos[self._hand_joint_qadr[h]] = spec_of[h].hand_qpos
-            d.ctrl[self._hand_act[h]] = np.where(flex, spec_of[h].hand_qpos + spec_of[h].squeeze_rad,
-                                                 spec_of[h].hand_qpos)
+            d.qpos[self._hand_joint_qadr[h]] = spec.hand_qpos
+            if spec.squeeze == "torque":
+                for a in self._hand_act[h][flex]:
+                    m.actuator_gainprm[a, 0] = spec.flex_kp
+                    m.actuator_biasprm[a, 1:3] = (-spec.flex_kp, -spec.flex_kv)
+                    m.actuator_forcerange[a] = (-spec.flex_force, spec.flex_force)
+                d.ctrl[self._hand_act[h]] = spec.hand_qpos + grasp_lib.squeeze_torques(spec) / spec.flex_kp
+            else:
+                d.ctrl[self._hand_act[h]] = np.where(flex, spec.hand_qpos + spec.squeeze_rad, spec.hand_qpos)
         mujoco.mj_kinematics(m.ptr, d.ptr)
         for h in range(self.n_hands):
             spec = spec_of[h]
@@ -304,35 +316,27 @@ class SongTask(composer.Task):
             mujoco.mj_step(m.ptr, d.ptr)
 
         d.eq_active[self._weld_ids] = 0
-        window = int(round(spec.still_window_s / dt))
-        still, prev = 0, self._stick_in_palm(d)
-        steps = 0
-        for steps in range(1, int(round(spec.settle_max_s / dt)) + 1):
-            mujoco.mj_step(m.ptr, d.ptr)
-            cur = self._stick_in_palm(d)
-            speed = np.linalg.norm(cur[:, :3] - prev[:, :3], axis=1) / dt
-            ang = np.linalg.norm(cur[:, 3:] - prev[:, 3:], axis=1) / dt  # tip direction change ~ rad/s
-            prev = cur
-            still = still + 1 if np.all(speed < spec.still_speed) and np.all(ang < spec.still_angular) else 0
-            if still >= window:
-                break
-        else:
-            log.warning("the grasp did not come to rest within %.1f s", spec.settle_max_s)
-        # Relock: stiff flexion servos whose target keeps the settled squeeze.
+        steps = self._wait_until_still(physics, spec)
         targets = np.zeros((self.n_hands, dg5f.N_JOINTS))
         for h in range(self.n_hands):
-            acts = self._hand_act[h]
-            tau = d.actuator_force[acts]
-            q = d.qpos[self._hand_joint_qadr[h]]
-            kp = spec.relock_kp
-            for k in np.flatnonzero(flex):
-                a = acts[k]
-                m.actuator_gainprm[a, 0] = kp
-                m.actuator_biasprm[a, 1] = -kp
-                m.actuator_biasprm[a, 2] = -kp / 100.0  # kv: the closing servos' damping ratio kept
-                m.actuator_forcerange[a] *= spec.relock_force_scale
-            targets[h] = np.where(flex, q + tau / kp, d.ctrl[acts])
+            acts, q = self._hand_act[h], d.qpos[self._hand_joint_qadr[h]]
+            if spec_of[h].squeeze == "torque":
+                # Each flexion target torque / kp past where its joint came to rest: the settled
+                # squeeze is the set torque, not what the closing happened to leave.
+                targets[h] = np.where(flex, q + grasp_lib.squeeze_torques(spec_of[h]) / spec_of[h].flex_kp,
+                                      d.ctrl[acts])
+            else:
+                # Relock: stiff flexion servos whose target keeps the settled squeeze.
+                tau, kp = d.actuator_force[acts], spec_of[h].relock_kp
+                for a in acts[flex]:
+                    m.actuator_gainprm[a, 0] = kp
+                    m.actuator_biasprm[a, 1] = -kp
+                    m.actuator_biasprm[a, 2] = -kp / 100.0  # kv: the closing servos' damping ratio kept
+                    m.actuator_forcerange[a] *= spec_of[h].relock_force_scale
+                targets[h] = np.where(flex, q + tau / kp, d.ctrl[acts])
             d.ctrl[acts] = targets[h]
+        if spec.squeeze == "torque":
+            steps += self._wait_until_still(physics, spec)
         self._set_stick_kit_contact(physics, True)
         mujoco.mj_forward(m.ptr, d.ptr)
         rel = self._stick_in_palm(d)
@@ -350,9 +354,27 @@ class SongTask(composer.Task):
             m.site_pos[self._grasp_tip_site[h]] = settled.tip_in_palm[h]
         self._settled_model_arrays = {"actuator_forcerange": m.actuator_forcerange.copy(),
                                       "site_pos": m.site_pos.copy()}
-        self._relocked_gain = m.actuator_gainprm[:, 0].copy()
-        self._relocked_bias = m.actuator_biasprm[:, :3].copy()
+        self._settled_gain = m.actuator_gainprm[:, 0].copy()
+        self._settled_bias = m.actuator_biasprm[:, :3].copy()
         return settled
+
+    def _wait_until_still(self, physics, spec: grasp_lib.GraspSpec) -> int:
+        """Steps until every stick is still in its palm frame for ``still_window_s``; the steps taken."""
+        m, d = physics.model, physics.data
+        dt = m.opt.timestep
+        window = int(round(spec.still_window_s / dt))
+        still, prev = 0, self._stick_in_palm(d)
+        for steps in range(1, int(round(spec.settle_max_s / dt)) + 1):
+            mujoco.mj_step(m.ptr, d.ptr)
+            cur = self._stick_in_palm(d)
+            speed = np.linalg.norm(cur[:, :3] - prev[:, :3], axis=1) / dt
+            ang = np.linalg.norm(cur[:, 3:] - prev[:, 3:], axis=1) / dt  # tip direction change ~ rad/s
+            prev = cur
+            still = still + 1 if np.all(speed < spec.still_speed) and np.all(ang < spec.still_angular) else 0
+            if still >= window:
+                return steps
+        log.warning("the grasp did not come to rest within %.1f s", spec.settle_max_s)
+        return steps
 
     def _in_palm(self, d, points: np.ndarray) -> np.ndarray:
         """(n_hands, 3): world points, one per hand, in each palm's frame."""
@@ -427,8 +449,8 @@ class SongTask(composer.Task):
         d.ctrl[:] = s.ctrl
         d.time = 0.0
         d.eq_active[self._weld_ids] = 0
-        m.actuator_gainprm[:, 0] = self._relocked_gain * gain_scale
-        m.actuator_biasprm[:, :3] = self._relocked_bias * gain_scale
+        m.actuator_gainprm[:, 0] = self._settled_gain * gain_scale
+        m.actuator_biasprm[:, :3] = self._settled_bias * gain_scale
         m.geom_friction[self._stick_geom_ids, 0] = np.maximum(self._nominal_friction + friction_offset, 0.05)
         self._set_stick_kit_contact(physics, self.stick_kit_contact)
         for piece, g in self._light_geom.items():
@@ -445,6 +467,8 @@ class SongTask(composer.Task):
         self.dropped = np.zeros(self.n_hands, dtype=bool)
         self._grip_count[:] = 0.0
         self._speed_peak[:] = 0.0
+        self.contact_samples[:] = 0.0
+        self.pd_samples = 0
         mujoco.mj_forward(m.ptr, d.ptr)  # contacts of the restored state, for the grasp state
         self._update_grasp_state(physics)
         self._update_score_state(0.0)
@@ -543,6 +567,7 @@ class SongTask(composer.Task):
             frac = k / n if self.cfg.pd_interpolate else 1.0
             physics.data.ctrl[:] = self._cmd_prev + frac * (self._cmd_next - self._cmd_prev)
             self._sample_arm_speed(physics.data)  # at the PD updates, as control_step samples it
+            self._sample_contacts(physics.data)
         self._substep += 1
 
     def after_substep(self, physics, random_state):
@@ -577,6 +602,10 @@ class SongTask(composer.Task):
         self._update_grasp_state(physics)
         self._update_score_state(physics.data.time)
         self.dropped |= self._drift > self.cfg.drop_radius
+
+    def _sample_contacts(self, d) -> None:
+        self.contact_samples += self._fingers(d.sensordata[self._grip_slice] > 0)
+        self.pd_samples += 1
 
     def _sample_arm_speed(self, d) -> None:
         np.maximum(self._speed_peak, np.abs(d.qvel[self._arm_joint_dadr]) * self._inv_speed_limit,
@@ -618,6 +647,7 @@ class SongTask(composer.Task):
             # cheaper than every step.
             np.maximum(count, sensordata[grip], out=count)
             self._sample_arm_speed(d)
+            self._sample_contacts(d)
             for _ in range(pd):
                 step(m, d)
                 # The hot path: nothing touches a surface now and nothing did a step ago.
@@ -650,7 +680,11 @@ class SongTask(composer.Task):
     def _fingers(self, link_touch: np.ndarray) -> np.ndarray:
         """Per-link contact flags (GRIP_LINKS order, all hands) to (n_hands, 5) per finger."""
         t = link_touch.reshape(self.n_hands, len(GRIP_LINKS))
-        return t[:, _FINGER_LINK_A] | t[:, _FINGER_LINK_B]  # the index finger has two links
+        return np.logical_or.reduceat(t, _FINGER_FIRST_LINK, axis=1)
+
+    def finger_contact_fraction(self) -> np.ndarray:
+        """(n_hands, 5): the share of PD samples since the episode began with each finger touching."""
+        return self.contact_samples / max(self.pd_samples, 1)
 
     def stick_held(self, physics) -> np.ndarray:
         """(n_hands,) bool: whether each stick was held over the last control step."""
