@@ -12,10 +12,13 @@ from __future__ import annotations
 
 import json
 import logging
+import os
 import sys
+import time
 import traceback
 from pathlib import Path
 
+from dexdrummer.agents.runs import TrainingInterrupted
 from dexdrummer.config import ConfigError, config_dir
 
 log = logging.getLogger(__name__)
@@ -41,11 +44,62 @@ def hydra_args(name: str, out: Path, overrides: list[str], launcher: str = "jobl
     return args + list(overrides)
 
 
+def check_overrides(name: str, overrides: list[str]) -> None:
+    """Composes the sweep with each command-line value (``KEY=a,b`` one value at a time) and builds
+    its agent, task and planner configs, so that an unknown key or a value of the wrong kind is one
+    line before any run starts, rather than hydra's multi-line message or every run failing alike.
+    What only a run can find out (a song that does not resolve, a checkpoint) is left to the runs."""
+    from hydra import compose, initialize_config_dir
+    from hydra.errors import ConfigCompositionException, HydraException
+    from omegaconf import OmegaConf
+    from omegaconf.errors import ConfigKeyError, OmegaConfBaseException
+
+    from dexdrummer.agents.setup import agent_config
+    from dexdrummer.config import check_group_choices
+    from dexdrummer.envs.torchrl_env import task_config_from
+    from dexdrummer.play import arm_costs
+
+    def values(o: str) -> list[str]:
+        key, sep, value = o.partition("=")
+        plain = sep and not key.startswith("hydra") and not value.startswith(("[", "{", "'", '"'))
+        return [f"{key}={v}" for v in value.split(",")] if plain and "," in value else [o]
+
+    choices = [values(o) for o in overrides]
+    points = [[c[0] for c in choices]]
+    for i, c in enumerate(choices):
+        points += [[*(x[0] for x in choices[:i]), v, *(x[0] for x in choices[i + 1:])] for v in c[1:]]
+    for point in points:
+        check_group_choices(point)
+        try:
+            with initialize_config_dir(str(SWEEPS_DIR), version_base="1.3"):
+                cfg = compose(name, overrides=[f"hydra.searchpath=[file://{config_dir()}]", *point])
+        except (HydraException, OmegaConfBaseException) as exc:
+            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            if isinstance(exc, ConfigCompositionException) and isinstance(exc.__cause__, ConfigKeyError):
+                key = first.split("'")[1] if first.count("'") >= 2 else first
+                raise ConfigError(f"sweep {name}: unknown key {key!r}") from None
+            raise ConfigError(f"sweep {name}: {first}") from None
+        condition = cfg.get("condition")
+        if condition is not None:
+            if condition not in (cfg.get("conditions") or {}):
+                raise ConfigError(f"sweep {name}: unknown condition {condition!r}")
+            cfg = OmegaConf.merge(cfg, cfg.conditions[condition])
+        agent_config(cfg)
+        task_config_from(cfg)
+        arm_costs(cfg)
+
+
+def failed_runs(out: Path) -> list[str]:
+    """The runs under ``out`` whose last attempt failed (``error.txt``; a rerun removes it first)."""
+    return sorted(p.parent.name for p in out.glob("*/error.txt"))
+
+
 def run_one(cfg) -> dict:
     """One run of a sweep, in its own directory; never raises, so the other runs go on."""
     from hydra.core.hydra_config import HydraConfig
     from omegaconf import OmegaConf, open_dict
 
+    _end_with_the_sweep()
     out = Path(HydraConfig.get().runtime.output_dir)
     if (out / "DONE").is_file():
         log.info("%s: finished before, skipped", out.name)
@@ -59,12 +113,21 @@ def run_one(cfg) -> dict:
             cfg = OmegaConf.merge(cfg, cfg.conditions[condition])
         with open_dict(cfg):
             cfg.out = str(out)
+            if (out / "checkpoints" / "last.pt").is_file():
+                # Stopped before (a killed sweep, a signal, a node lost): continue from its checkpoint
+                # rather than train again into the same logs.
+                log.info("%s: resuming from its checkpoint", out.name)
+                cfg.resume = str(out)
         if cfg.get("control") == "planner_only":
             metrics = _planner_only(cfg, out)
         else:
             from dexdrummer.agents.ppo import train
 
             metrics = train(cfg, out)
+    except TrainingInterrupted:
+        if _sweep_gone():
+            os._exit(143)  # its checkpoint is written; with no sweep to report to, nothing is left to do
+        raise
     except Exception as exc:  # a failed run must not stop the sweep
         (out / "error.txt").write_text(f"{type(exc).__name__}: {exc}\n\n{traceback.format_exc()}")
         log.error("%s failed: %s", out.name, exc)
@@ -88,14 +151,60 @@ def _planner_only(cfg, out: Path) -> dict:
     return metrics
 
 
-def launch(name: str, out: Path, overrides: list[str]) -> None:
-    """Runs the sweep in this process through ``hydra.main`` (hydra parses ``sys.argv``)."""
+SWEEP_PID_ENV = "DEXDRUMMER_SWEEP_PID"
+_watching = False
+
+
+def _sweep_gone() -> bool:
+    """In a local worker: whether the sweep's main process, its parent, has ended (the worker was
+    reparented)."""
+    return _watching and os.getppid() != int(os.environ[SWEEP_PID_ENV])
+
+
+def _end_with_the_sweep(poll_s: float = 1.0) -> None:
+    """In a launcher's worker process: end this process when the sweep's main process is gone.
+
+    joblib's workers are children of the main process but outlive it when it is killed outright
+    (SIGKILL runs no cleanup), and finish their runs minutes later, orphaned. A daemon thread
+    polls the parent's pid (PR_SET_PDEATHSIG would fire when the thread that forked the worker
+    ends, which in loky's executor is not the main process's end) and sends this process SIGTERM,
+    which a training run answers with a checkpoint before it exits."""
+    global _watching
+    import signal
+    import threading
+
+    sweep_pid = os.environ.get(SWEEP_PID_ENV)
+    if _watching or not sweep_pid or int(sweep_pid) == os.getpid() or os.getppid() != int(sweep_pid):
+        # Already watching; or not a local worker: the basic launcher runs the jobs in the main
+        # process, and a SLURM job (which inherits the environment) is no child of the sweep.
+        return
+    _watching = True
+
+    def watch() -> None:
+        while not _sweep_gone():
+            time.sleep(poll_s)
+        log.error("the sweep's main process %s is gone: ending this run", sweep_pid)
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(60)  # the run's handler writes its checkpoint; then nothing may keep this alive
+        os._exit(143)
+
+    threading.Thread(target=watch, name="end-with-the-sweep", daemon=True).start()
+
+
+def launch(name: str, out: Path, overrides: list[str]) -> list[str]:
+    """Runs the sweep in this process through ``hydra.main`` (hydra parses ``sys.argv``); returns
+    the names of the runs that failed."""
     import hydra
 
+    args = hydra_args(name, out, overrides)  # an unknown sweep first
+    check_overrides(name, overrides)
     main = hydra.main(config_path=None, config_name=None, version_base="1.3")(run_one)
     argv = sys.argv
-    sys.argv = [argv[0], *hydra_args(name, out, overrides)]
+    sys.argv = [argv[0], *args]
+    os.environ[SWEEP_PID_ENV] = str(os.getpid())
     try:
         main()
     finally:
         sys.argv = argv
+        os.environ.pop(SWEEP_PID_ENV, None)
+    return failed_runs(out)
