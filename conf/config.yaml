@@ -24,7 +24,9 @@ grasp: null            # reactive (the policy drives the fingers) or fixed (the 
 control: null          # training: residual, scratch or planner_only (agent.control)
 drive: null            # training: finger or arm (agent.drive)
 logger: csv            # training: csv, wandb (offline unless WANDB_MODE says otherwise) or tensorboard
-experiment: null       # training: the wandb group; null: the task name
+experiment: null       # training: the wandb group; null: the task name (a sweep: the sweep's name)
+wandb: {}              # training, logger=wandb: more wandb.init arguments (a sweep sets tags and id)
+ablation: null         # a sweep's run: which of the paper's ablations it belongs to (the report's figures)
 resume: null           # training: a run directory (or checkpoint) to continue
 checkpoint: null       # `dexdrummer eval`: the checkpoint (or run directory) to evaluate
 seed: 0

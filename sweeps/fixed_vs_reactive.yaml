@@ -1,15 +1,12 @@
-# The paper's Fig. 5: the six genres, Easy and Hard, with a fixed or a reactive grasp, bimanual.
-#   dexdrummer sweep fixed_vs_reactive [out=DIR] [hydra.launcher.n_jobs=N]
+# The paper's Fig. 5: the genres, Easy and Hard, with a fixed or a reactive grasp, bimanual.
+#   dexdrummer sweep fixed_vs_reactive [scale=cpu|paper] [out=DIR] [hydra.launcher.n_jobs=N]
+# scale=cpu (the default): sweeps/scale/fixed_vs_reactive/cpu.yaml; scale=paper: the paper's grid.
 defaults:
   - config
+  - scale/fixed_vs_reactive: cpu
   - override task: bimanual_song
-  - override preset: cpu
   - override randomization: paper
   - _self_
 progress: false
-hydra:
-  sweeper:
-    params:
-      song: rock_easy,rock_hard,pop_easy,pop_hard,funk_easy,funk_hard,jazz_easy,jazz_hard,hiphop_easy,hiphop_hard,latin_easy,latin_hard
-      grasp: fixed,reactive
-      seed: 0,1,2
+ablation: fixed_vs_reactive   # which of the paper's figures the report draws these runs in
+logger: wandb                 # offline unless WANDB_MODE says otherwise; csv logs are written too
