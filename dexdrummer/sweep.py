@@ -6,6 +6,11 @@ grid. Runs go through hydra's launchers: ``joblib`` (processes on this machine, 
 gpus_per_node=... cpus_per_task=...``), unchanged. Each run's directory is named by its overrides,
 so a relaunch finds the runs that finished (``DONE``) and skips them; a run that fails leaves
 ``error.txt`` and does not stop the others.
+
+A sweep file with a ``scale/NAME`` group takes ``scale=cpu|paper`` (``sweeps/scale/NAME/*.yaml``:
+the grid and the frames; ``cpu`` by default). ``launch`` writes ``sweep.json`` into the sweep's
+directory (its name, scale and swept keys): each run logs to wandb with the sweep as its group and
+its values of those keys as tags, and a relaunch into a directory of another scale is refused.
 """
 
 from __future__ import annotations
@@ -29,14 +34,44 @@ def sweep_names() -> list[str]:
     return sorted(p.stem for p in SWEEPS_DIR.glob("*.yaml"))
 
 
+def scales(name: str) -> list[str]:
+    """The scales a sweep takes (``sweeps/scale/NAME/*.yaml``), none for a sweep without them."""
+    return sorted(p.stem for p in (SWEEPS_DIR / "scale" / name).glob("*.yaml"))
+
+
+def scale_of(name: str, overrides: list[str]) -> tuple[str | None, list[str]]:
+    """``scale=X`` of the command line as the sweep's own group override (``scale/NAME=X``)."""
+    given = [o.split("=", 1)[1] for o in overrides if o.startswith("scale=")]
+    rest = [o for o in overrides if not o.startswith("scale=")]
+    if not scales(name):
+        if given:
+            raise ConfigError(f"sweep {name} has no scales (scale= is for {', '.join(n for n in sweep_names() if scales(n))})")
+        return None, rest
+    scale = given[-1] if given else "cpu"
+    if scale not in scales(name):
+        raise ConfigError(f"sweep {name}: no scale {scale!r} (scales: {', '.join(scales(name))})")
+    return scale, [f"scale/{name}={scale}", *rest]
+
+
+def swept_keys(overrides: list[str], params: dict) -> list[str]:
+    """The keys a sweep varies: its file's grid and the command line's ``KEY=a,b``."""
+    keys = [str(k).lstrip("+") for k in params]
+    for o in overrides:
+        key, _, value = o.partition("=")
+        if "," in value and not key.startswith("hydra") and not value.startswith(("[", "{")):
+            keys.append(key.lstrip("+"))
+    return list(dict.fromkeys(keys))
+
+
 def hydra_args(name: str, out: Path, overrides: list[str], launcher: str = "joblib") -> list[str]:
     if name not in sweep_names():
         raise ConfigError(f"unknown sweep {name!r} (sweeps: {', '.join(sweep_names())})")
+    _, overrides = scale_of(name, overrides)
     given = {o.split("=", 1)[0] for o in overrides}
     args = ["-m", f"--config-dir={SWEEPS_DIR}", f"--config-name={name}",
             f"hydra.searchpath=[file://{config_dir()}]", f"hydra.sweep.dir={out}",
             "hydra.sweep.subdir=${hydra.job.override_dirname}", "hydra.job.chdir=false",
-            "hydra.job.config.override_dirname.exclude_keys=[out,progress,hydra.launcher.n_jobs]"]
+            f"hydra.job.config.override_dirname.exclude_keys=[out,progress,hydra.launcher.n_jobs,scale/{name}]"]
     if "hydra/launcher" not in given:
         args += [f"hydra/launcher={launcher}"]
         if launcher == "joblib" and "hydra.launcher.n_jobs" not in given:
@@ -64,6 +99,7 @@ def check_overrides(name: str, overrides: list[str]) -> None:
         plain = sep and not key.startswith("hydra") and not value.startswith(("[", "{", "'", '"'))
         return [f"{key}={v}" for v in value.split(",")] if plain and "," in value else [o]
 
+    _, overrides = scale_of(name, overrides)
     choices = [values(o) for o in overrides]
     points = [[c[0] for c in choices]]
     for i, c in enumerate(choices):
@@ -87,6 +123,17 @@ def check_overrides(name: str, overrides: list[str]) -> None:
         agent_config(cfg)
         task_config_from(cfg)
         arm_costs(cfg)
+
+
+def _grid_params(name: str, overrides: list[str]) -> dict:
+    """The sweep file's grid (``hydra.sweeper.params``) at the command line's scale."""
+    from hydra import compose, initialize_config_dir
+
+    _, overrides = scale_of(name, overrides)
+    picks = [o for o in overrides if o.startswith(("scale/", "hydra/"))]
+    with initialize_config_dir(str(SWEEPS_DIR), version_base="1.3"):
+        cfg = compose(name, return_hydra_config=True, overrides=[f"hydra.searchpath=[file://{config_dir()}]", *picks])
+    return dict(cfg.hydra.sweeper.params or {})
 
 
 def failed_runs(out: Path) -> list[str]:
@@ -113,6 +160,7 @@ def run_one(cfg) -> dict:
             cfg = OmegaConf.merge(cfg, cfg.conditions[condition])
         with open_dict(cfg):
             cfg.out = str(out)
+            _wandb_identity(cfg, out, condition)
             if (out / "checkpoints" / "last.pt").is_file():
                 # Stopped before (a killed sweep, a signal, a node lost): continue from its checkpoint
                 # rather than train again into the same logs.
@@ -132,9 +180,40 @@ def run_one(cfg) -> dict:
         (out / "error.txt").write_text(f"{type(exc).__name__}: {exc}\n\n{traceback.format_exc()}")
         log.error("%s failed: %s", out.name, exc)
         return {"error": str(exc)}
+    finally:
+        _finish_wandb()
     summary = {k: metrics.get(k) for k in ("f1", "stick_hold_ratio", "planner_only_f1")}
     (out / "DONE").write_text(json.dumps(summary))
     return summary
+
+
+def _wandb_identity(cfg, out: Path, condition: str | None) -> None:
+    """A run's wandb group (the sweep), tags (its values of the swept keys, the ablation, the scale)
+    and id (from its directory, so a resumed run logs to the same wandb run)."""
+    import hashlib
+
+    from hydra.core.hydra_config import HydraConfig
+    from omegaconf import OmegaConf
+
+    hc = HydraConfig.get()
+    info_path = Path(hc.sweep.dir) / "sweep.json"
+    info = json.loads(info_path.read_text()) if info_path.is_file() else {}
+    name = info.get("name") or hc.job.config_name
+    values = {o.split("=", 1)[0].lstrip("+"): o.split("=", 1)[1] for o in hc.overrides.task if "=" in o}
+    keys = info.get("keys") or [str(k).lstrip("+") for k in (hc.sweeper.get("params") or {})]
+    tags = [f"{k}={values[k]}" for k in keys if k in values]
+    if cfg.get("ablation"):
+        tags.append(f"ablation={cfg.ablation}")
+    if info.get("scale"):
+        tags.append(f"scale={info['scale']}")
+    if not cfg.get("experiment"):
+        cfg.experiment = name
+    given = OmegaConf.to_container(cfg.wandb, resolve=True) if cfg.get("wandb") else {}
+    run_id = hashlib.sha1(str(out.resolve()).encode()).hexdigest()[:16]
+    # A launcher's worker runs one job after another in the same process: wandb's default there
+    # would hand the next job the previous job's run ("return_previous").
+    cfg.wandb = {"tags": [t[:64] for t in tags], "id": run_id, "resume": "allow", "reinit": "finish_previous",
+                 **given}
 
 
 def _planner_only(cfg, out: Path) -> dict:
@@ -148,7 +227,32 @@ def _planner_only(cfg, out: Path) -> dict:
     metrics = play(cfg)
     (out / "eval").mkdir(exist_ok=True)
     (out / "eval" / "step_0.json").write_text(json.dumps({"frames": 0, **metrics}, indent=2))
+    if str(cfg.get("logger")) == "wandb":
+        _planner_only_to_wandb(cfg, out, metrics)
     return metrics
+
+
+def _planner_only_to_wandb(cfg, out: Path, metrics: dict) -> None:
+    """The planner-only run as a wandb run of its own, beside the sweep's trained ones: the same
+    group, tags and config, its metrics as the evaluation at frame 0."""
+    from omegaconf import OmegaConf
+
+    from dexdrummer.agents.ppo import make_loggers
+
+    loggers = make_loggers("wandb", out, out.name, str(cfg.get("experiment") or cfg.task.name),
+                           OmegaConf.to_container(cfg, resolve=True), OmegaConf.to_container(cfg.wandb, resolve=True))
+    for lg in loggers:
+        for k in ("f1", "precision", "recall", "stick_hold_ratio", "stick_tip_trajectory_error_m", "arm_energy"):
+            if isinstance(metrics.get(k), (int, float)):
+                lg.log_scalar(f"eval/{k}", float(metrics[k]), step=0)
+    _finish_wandb()
+
+
+def _finish_wandb() -> None:
+    """Ends this job's wandb run, if any, before the worker takes the next job."""
+    wandb = sys.modules.get("wandb")
+    if wandb is not None and getattr(wandb, "run", None) is not None:
+        wandb.finish()
 
 
 SWEEP_PID_ENV = "DEXDRUMMER_SWEEP_PID"
@@ -198,6 +302,16 @@ def launch(name: str, out: Path, overrides: list[str]) -> list[str]:
 
     args = hydra_args(name, out, overrides)  # an unknown sweep first
     check_overrides(name, overrides)
+    scale, _ = scale_of(name, overrides)
+    info = {"name": name, "scale": scale, "keys": swept_keys(overrides, _grid_params(name, overrides))}
+    info_path = out / "sweep.json"
+    if info_path.is_file():
+        before = json.loads(info_path.read_text())
+        if before.get("name") != name or before.get("scale") != scale:
+            raise ConfigError(f"{out} holds sweep {before.get('name')} at scale {before.get('scale')}: "
+                              f"another out= for {name} at scale {scale}")
+    out.mkdir(parents=True, exist_ok=True)
+    info_path.write_text(json.dumps(info))
     main = hydra.main(config_path=None, config_name=None, version_base="1.3")(run_one)
     argv = sys.argv
     sys.argv = [argv[0], *args]

@@ -30,8 +30,9 @@ log = logging.getLogger(__name__)
 LOGGERS = ("csv", "wandb", "tensorboard")
 
 
-def make_loggers(kind: str, out: Path, exp_name: str, group: str, config: dict):
-    """A CSV logger always, and the chosen one beside it (wandb offline by default)."""
+def make_loggers(kind: str, out: Path, exp_name: str, group: str, config: dict, wandb_args: dict | None = None):
+    """A CSV logger always, and the chosen one beside it (wandb offline by default; ``wandb_args``
+    go to ``wandb.init``: a sweep's tags, a run id that a resumed run keeps)."""
     from torchrl.record.loggers import CSVLogger
 
     loggers = [CSVLogger(exp_name="logs", log_dir=str(out))]  # out/logs/scalars/<name>.csv
@@ -46,7 +47,7 @@ def make_loggers(kind: str, out: Path, exp_name: str, group: str, config: dict):
         os.environ.setdefault("WANDB_SILENT", "true")
         loggers.append(WandbLogger(exp_name=exp_name, save_dir=str(out), project="dexdrummer", group=group,
                                    offline=os.environ["WANDB_MODE"] == "offline", config=config,
-                                   log_env_packages=False))
+                                   log_env_packages=False, **(wandb_args or {})))
         return loggers
     if kind == "tensorboard":
         try:
@@ -188,7 +189,8 @@ def train(cfg, out: Path) -> dict:
                           split_trajs=False, auto_register_policy_transforms=False)  # an MLP: no recurrent state
     group = cfg.get("experiment") or train_task.name
     loggers = make_loggers(str(cfg.get("logger", "csv")), out, out.name, group,
-                           OmegaConf.to_container(cfg, resolve=True))
+                           OmegaConf.to_container(cfg, resolve=True),
+                           OmegaConf.to_container(cfg.wandb, resolve=True) if cfg.get("wandb") else None)
     bar = tqdm(total=total, initial=frames, unit="frame", desc="training", disable=not cfg.get("progress", True))
     run = _Run(collector, learner, env, eval_env, actor, critic, cfg, agent, out, loggers, bar, total, frames)
     stop = StopOnSignal()

@@ -22,7 +22,7 @@ from dexdrummer.config import ConfigError
 # What may change when a run continues: its length, how often it evaluates and checkpoints, and how
 # it reports. Everything else defines the run.
 RESUMABLE = ("agent.total_frames", "agent.time_limit_min", "agent.eval_every_frames",
-             "agent.checkpoint_every_frames", "progress", "logger", "experiment", "out", "resume")
+             "agent.checkpoint_every_frames", "progress", "logger", "experiment", "wandb", "out", "resume")
 
 
 class TrainingInterrupted(BaseException):
