@@ -4,7 +4,9 @@ Reads each run's ``config.yaml`` and ``eval/step_N.json`` (no network, no wandb 
 with ``wandb:ENTITY/PROJECT`` the runs of a wandb project, and writes
 ``summary.csv`` (one row per run), ``report.md`` with a table per condition (the swept keys, seeds
 pooled: mean and spread), the reactive-over-fixed ratio of mean F1 per difficulty when the grasp
-was swept (the paper's Fig. 5 figure: 1.87x Easy, 1.22x Hard), and ``learning_curves.png``.
+was swept (the paper's Fig. 5 figure: 1.87x Easy, 1.22x Hard), the paper's figures whose grid is
+present (``fig_grasp.png``, ``fig_finger_vs_arm.png``, ``fig_arm_control.png``: ``dexdrummer.figures``)
+with a table of the paper's numbers beside ours, and ``learning_curves.png``.
 Conditions of the grid with no finished run are listed, never dropped.
 """
 
@@ -51,7 +53,8 @@ def _row(name: str, status: str, cfg: dict, evals: list[tuple[int, dict]]) -> di
     row = {"run": name, "status": status, "song": cfg.get("song") or task.get("song"), "task": task.get("name"),
            "grasp": cfg.get("grasp") or task.get("grasp_mode"), "drive": cfg.get("drive") or agent.get("drive"),
            "control": cfg.get("control") or agent.get("control"), "condition": cfg.get("condition"),
-           "seed": cfg.get("seed"), "curve": [(f, m["f1"]) for f, m in evals if m.get("f1") is not None]}
+           "seed": cfg.get("seed"), "ablation": cfg.get("ablation"), "curriculum_frames": agent.get("curriculum_frames"),
+           "curve": [(f, m["f1"]) for f, m in evals if m.get("f1") is not None]}
     last = evals[-1][1] if evals else {}
     row.update({k: last.get(k) for k in METRICS})
     row["frames"] = evals[-1][0] if evals else None
@@ -175,7 +178,7 @@ def write_report(source: str | Path, out: str | Path | None = None, group: str |
     out.mkdir(parents=True, exist_ok=True)
 
     with (out / "summary.csv").open("w", newline="") as f:
-        fields = ["run", "status", "task", "song", "grasp", "drive", "control", "condition", "seed", "frames",
+        fields = ["run", "status", "ablation", "task", "song", "grasp", "drive", "control", "condition", "seed", "frames",
                   *METRICS, "planner_only_f1"]
         writer = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
         writer.writeheader()
@@ -210,12 +213,35 @@ def write_report(source: str | Path, out: str | Path | None = None, group: str |
             text = error.read_text(errors="replace").splitlines() if error.is_file() else []
             first = text[0] if text else "(see the run)"
             lines.append(f"- failed: `{r['run']}`: {first}")
+    lines += ["", *_figures(done, keys, out)]
     if _curves_png(groups, out / "learning_curves.png"):
         lines += ["", "![Learning curves](learning_curves.png)"]
     path = out / "report.md"
     path.write_text("\n".join(lines) + "\n")
     _log_to_wandb(out)
     return path
+
+
+def _figures(done: list[dict], keys: list[str], out: Path) -> list[str]:
+    """The paper's figures whose ablation has finished runs here, and its numbers beside ours."""
+    from dexdrummer import figures
+
+    grasp, finger, control = (figures.grasp_rows(done, keys), figures.finger_rows(done, keys),
+                              figures.control_rows(done, keys))
+    lines = []
+    for rows, draw, file, title in ((grasp, figures.fig_grasp, "fig_grasp.png", "Fixed vs reactive grasp (Fig. 5)"),
+                                    (finger, figures.fig_finger_vs_arm, "fig_finger_vs_arm.png",
+                                     "Finger- vs arm-driven (Fig. 6)"),
+                                    (control, figures.fig_arm_control, "fig_arm_control.png", "Arm control ablation")):
+        (out / file).unlink(missing_ok=True)  # a figure whose runs are gone must not linger
+        if draw(rows, out / file):
+            lines += [f"![{title}]({file})", ""]
+    if grasp or finger or control:
+        lines += figures.paper_table(grasp, finger, control)
+    return lines
+
+
+FIGURES = ("fig_grasp.png", "fig_finger_vs_arm.png", "fig_arm_control.png", "learning_curves.png")
 
 
 def _log_to_wandb(out: Path) -> None:
@@ -229,8 +255,9 @@ def _log_to_wandb(out: Path) -> None:
     with (out / "summary.csv").open() as f:
         rows = list(csv.reader(f))
     panels = {"report/summary": wandb.Table(columns=rows[0], data=rows[1:])}
-    if (out / "learning_curves.png").is_file():
-        panels["report/learning_curves"] = wandb.Image(str(out / "learning_curves.png"))
+    for file in FIGURES:
+        if (out / file).is_file():
+            panels[f"report/{Path(file).stem}"] = wandb.Image(str(out / file))
     wandb.log(panels)
 
 
