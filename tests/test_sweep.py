@@ -1,5 +1,7 @@
 """Sweeps through hydra's launchers, relaunch after a kill, and the report built from the runs."""
 
+import itertools
+import json
 import os
 import signal
 import subprocess
@@ -29,7 +31,7 @@ def test_a_failed_run_leaves_its_error_and_the_others_finish(swept):
     runs = {p.name: p for p in swept.iterdir() if p.is_dir()}
     ok = [n for n in runs if "exercise_120" in n]
     bad = [n for n in runs if "no_such_song" in n]
-    assert len(ok) == 2 and len(bad) == 2
+    assert len(ok) == 3 and len(bad) == 3  # one condition of each ablation x the two songs
     assert all((runs[n] / "DONE").is_file() for n in ok)
     assert all("unknown song" in (runs[n] / "error.txt").read_text() for n in bad)
 
@@ -38,11 +40,69 @@ def test_a_failed_run_leaves_its_error_and_the_others_finish(swept):
 def test_the_report_tabulates_each_condition_and_lists_the_missing(swept):
     assert main(["report", str(swept)]) == 0
     report = (swept / "report" / "report.md").read_text()
-    assert "| fixed | exercise_120 | 1 |" in report and "| reactive | exercise_120 | 1 |" in report
-    assert "(grasp=fixed, song=no_such_song)" in report and "failed:" in report
+    for condition in ("planner_only", "fixed_grasp", "arm_driven"):
+        assert f"| {condition} | exercise_120 | 1 |" in report
+    assert "(condition=fixed_grasp, song=no_such_song)" in report and "failed:" in report
     summary = (swept / "report" / "summary.csv").read_text().strip().splitlines()
-    assert len(summary) == 1 + 4 and summary[0].startswith("run,status")
-    assert (swept / "report" / "learning_curves.png").stat().st_size > 0
+    assert len(summary) == 1 + 6 and summary[0].startswith("run,status")
+    # One condition of each ablation: every figure is drawn from the smoke sweep's own runs.
+    for figure in ("fig_grasp.png", "fig_finger_vs_arm.png", "fig_arm_control.png", "learning_curves.png"):
+        assert (swept / "report" / figure).stat().st_size > 0, figure
+        assert f"]({figure})" in report
+    assert "| arm control | planner only | F1 | 0.8 | 1.00 (n=1) |" in report
+
+
+def _wandb_records(path):
+    """The records of an offline wandb run's ``run-ID.wandb`` file (wandb's LevelDB-style log:
+    a 7-byte header, then 32 KiB blocks of records, each a CRC, a length, a type and a piece of a
+    protobuf ``Record``)."""
+    import struct
+
+    from wandb.proto import wandb_internal_pb2 as pb
+
+    data = path.read_bytes()
+    assert data[:4] == b":W&B", path
+    pos, chunk, records = 7, b"", []
+    while pos + 7 <= len(data):
+        if 32768 - pos % 32768 < 7:
+            pos += 32768 - pos % 32768
+            continue
+        _, length, kind = struct.unpack("<IHB", data[pos:pos + 7])
+        body, pos = data[pos + 7:pos + 7 + length], pos + 7 + length
+        if kind == 0:
+            continue
+        chunk = body if kind in (1, 2) else chunk + body
+        if kind in (1, 4):  # a full record, or the last piece of one
+            record = pb.Record()
+            record.ParseFromString(chunk)
+            records.append(record)
+    return records
+
+
+@pytest.mark.slow
+def test_a_sweep_run_logs_offline_to_wandb_with_its_group_tags_scalars_and_video(swept):
+    run = next(p for p in swept.iterdir() if "arm_driven" in p.name and "exercise_120" in p.name)
+    (wandb_file,) = run.glob("wandb/offline-run-*/run-*.wandb")
+    records = _wandb_records(wandb_file)
+    (info,) = [r.run for r in records if r.WhichOneof("record_type") == "run"]
+    assert info.run_group == "smoke" and info.project == "dexdrummer"
+    assert {"condition=arm_driven", "song=exercise_120", "ablation=finger_vs_arm"} <= set(info.tags)
+    config = {i.key: i.value_json for i in info.config.update}
+    assert config["ablation"] == '"finger_vs_arm"' and config["drive"] == '"arm"' and config["experiment"] == '"smoke"'
+    logged = {}
+    for r in records:
+        if r.WhichOneof("record_type") == "history":
+            items = {i.key or "/".join(i.nested_key): i.value_json for i in r.history.item}
+            logged.update({k: v for k, v in items.items() if k.startswith("eval/")})
+    assert {"eval/f1", "eval/stick_hold_ratio", "eval/stick_tip_trajectory_error_m", "eval/arm_energy"} <= set(logged)
+    assert logged["eval/rollout/_type"] == '"video-file"'  # moviepy is a dependency: the video is there
+    video = wandb_file.parent / "files" / json.loads(logged["eval/rollout/path"])
+    assert video.stat().st_size > 1000
+    # The planner-only run is a wandb run of the same group too.
+    (planner,) = [p for p in swept.iterdir() if "planner_only" in p.name and "exercise_120" in p.name]
+    (pinfo,) = [r.run for r in _wandb_records(next(planner.glob("wandb/offline-run-*/run-*.wandb")))
+                if r.WhichOneof("record_type") == "run"]
+    assert pinfo.run_group == "smoke" and "ablation=arm_control" in pinfo.tags
 
 
 def _group_alive(pgid: int) -> list[int]:
@@ -75,7 +135,8 @@ def test_a_killed_sweep_ends_its_workers_and_a_relaunch_resumes_its_runs(tmp_pat
     proc = subprocess.Popen([sys.executable, "-m", "dexdrummer.cli", *args], stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL, start_new_session=True)
     try:
-        _wait_for(lambda: len(list(out.glob("*/checkpoints/last.pt"))) == 2, 300, "both runs' first checkpoints")
+        _wait_for(lambda: len(list(out.glob("*/checkpoints/last.pt"))) == 2 and len(list(out.glob("*/DONE"))) == 1,
+                  300, "the planner-only run to finish and both training runs' first checkpoints")
         proc.kill()  # SIGKILL: the sweep's main process runs no cleanup at all
         proc.wait()
         # Its joblib workers notice and end (each with a checkpoint), instead of running on orphaned.
@@ -83,13 +144,26 @@ def test_a_killed_sweep_ends_its_workers_and_a_relaunch_resumes_its_runs(tmp_pat
     finally:
         for pid in _group_alive(proc.pid):
             os.kill(pid, signal.SIGKILL)
-    runs = sorted(p for p in out.iterdir() if p.is_dir())
+    (finished,) = [p for p in out.iterdir() if (p / "DONE").is_file()]
+    assert "planner_only" in finished.name
+    def record(run):  # what the run wrote (hydra rewrites its own .hydra/ and job log on every launch)
+        return {p: p.stat().st_mtime_ns for p in run.rglob("*")
+                if p.is_file() and ".hydra" not in p.parts and p.name != "sweep.log"}
+
+    finished_files = record(finished)
+    assert (finished / "eval" / "step_0.json") in finished_files
+    runs = sorted(p for p in out.iterdir() if p.is_dir() and p != finished)
     assert len(runs) == 2 and not any((r / "DONE").is_file() for r in runs)
     stopped_at = {r: torch.load(r / "checkpoints" / "last.pt", weights_only=False)["frames"] for r in runs}
     assert all(0 < f < 1280 for f in stopped_at.values())
 
     assert main(args) == 0  # the same command again
+    # The finished run is skipped: nothing in it is written again.
+    assert record(finished) == finished_files
     for r in runs:
+        # Both attempts log to the same wandb run (one id), so a sync joins them.
+        ids = {p.name.rsplit("-", 1)[1] for p in r.glob("wandb/offline-run-*")}
+        assert len(ids) == 1 and len(list(r.glob("wandb/offline-run-*"))) == 2
         assert (r / "DONE").is_file()
         assert torch.load(r / "checkpoints" / "last.pt", weights_only=False)["frames"] == 1280
         assert (r / "checkpoints" / f"step_{stopped_at[r]}.pt").is_file()  # continued, not started over
@@ -168,3 +242,57 @@ def test_only_a_child_of_the_sweep_watches_it(monkeypatch):
     monkeypatch.setenv(sweep.SWEEP_PID_ENV, str(os.getpid()))
     sweep._end_with_the_sweep()
     assert not sweep._watching
+
+
+# Training throughput measured on this two-core machine (README, "Sweeps and the report"): frames/s.
+MEASURED_FRAMES_PER_S = {"bimanual_song": 85, "unimanual_exercise": 112, "unimanual_two_drum": 112}
+
+
+def _composed(name, scale):
+    from hydra import compose, initialize_config_dir
+
+    from dexdrummer.config import config_dir
+    from dexdrummer.sweep import SWEEPS_DIR
+
+    with initialize_config_dir(str(SWEEPS_DIR), version_base="1.3"):
+        return compose(name, return_hydra_config=True,
+                       overrides=[f"hydra.searchpath=[file://{config_dir()}]", f"scale/{name}={scale}"])
+
+
+@pytest.mark.parametrize("name", ["fixed_vs_reactive", "finger_vs_arm", "residual"])
+def test_each_ablation_takes_a_cpu_scale_within_150_minutes_and_the_papers(name):
+    from dexdrummer.sweep import scales
+
+    assert scales(name) == ["cpu", "paper"]
+    grid = {}
+    for scale in ("cpu", "paper"):
+        cfg = _composed(name, scale)
+        params = {k.lstrip("+"): str(v).split(",") for k, v in cfg.hydra.sweeper.params.items()}
+        grid[scale] = params
+        runs = [dict(zip(params, values)) for values in itertools.product(*params.values())]
+        trained = [r for r in runs if r.get("control") != "planner_only"]
+        if scale == "cpu":
+            assert cfg.agent.num_envs == 2 and cfg.agent.total_frames is not None
+            minutes = len(trained) * cfg.agent.total_frames / MEASURED_FRAMES_PER_S[cfg.task.name] / 60
+            assert minutes <= 130, minutes  # 150 minutes less start-up and evaluations
+            assert len(params["seed"]) >= 2  # a spread over seeds
+        else:
+            assert cfg.agent.num_envs == 1024 and cfg.agent.total_frames is None  # 60M / 40M by hands
+    # The reduced grid keeps every condition of the comparison and only drops songs, tempi or seeds.
+    for key, values in grid["cpu"].items():
+        assert set(values) <= set(grid["paper"][key]), key
+    comparison = {"fixed_vs_reactive": "grasp", "finger_vs_arm": "condition", "residual": "control"}[name]
+    assert grid["cpu"][comparison] == grid["paper"][comparison]
+
+
+def test_scale_is_checked_and_a_directory_keeps_its_scale(tmp_path):
+    from dexdrummer.config import ConfigError
+    from dexdrummer.sweep import launch
+
+    assert main(["sweep", "smoke", f"out={tmp_path / 's'}", "scale=cpu"]) == 2  # smoke has no scales
+    assert main(["sweep", "residual", f"out={tmp_path / 'r'}", "scale=huge"]) == 2
+    out = tmp_path / "residual"
+    out.mkdir()
+    (out / "sweep.json").write_text(json.dumps({"name": "residual", "scale": "cpu", "keys": ["control", "seed"]}))
+    with pytest.raises(ConfigError, match="at scale cpu"):
+        launch("residual", out, ["scale=paper"])
