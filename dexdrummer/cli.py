@@ -406,7 +406,9 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
     from dexdrummer.sweep import launch
 
-    out = next((o.split("=", 1)[1] for o in args.overrides if o.startswith("out=")), f"runs/sweeps/{args.name}")
+    scale = next((o.split("=", 1)[1] for o in reversed(args.overrides) if o.startswith("scale=")), "cpu")
+    default_out = f"runs/sweeps/{args.name}" + ("" if scale == "cpu" else f"_{scale}")  # scales never share runs
+    out = next((o.split("=", 1)[1] for o in args.overrides if o.startswith("out=")), default_out)
     rest = [o for o in args.overrides if not o.startswith("out=")]
     failed = launch(args.name, Path(out).resolve(), rest)
     print(f"sweep {args.name} -> {out} (dexdrummer report {out})")

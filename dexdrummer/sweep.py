@@ -66,7 +66,7 @@ def swept_keys(overrides: list[str], params: dict) -> list[str]:
 def hydra_args(name: str, out: Path, overrides: list[str], launcher: str = "joblib") -> list[str]:
     if name not in sweep_names():
         raise ConfigError(f"unknown sweep {name!r} (sweeps: {', '.join(sweep_names())})")
-    _, overrides = scale_of(name, overrides)
+    scale, overrides = scale_of(name, overrides)
     given = {o.split("=", 1)[0] for o in overrides}
     args = ["-m", f"--config-dir={SWEEPS_DIR}", f"--config-name={name}",
             f"hydra.searchpath=[file://{config_dir()}]", f"hydra.sweep.dir={out}",
@@ -75,7 +75,9 @@ def hydra_args(name: str, out: Path, overrides: list[str], launcher: str = "jobl
     if "hydra/launcher" not in given:
         args += [f"hydra/launcher={launcher}"]
         if launcher == "joblib" and "hydra.launcher.n_jobs" not in given:
-            args += ["hydra.launcher.n_jobs=2"]
+            # At scale=cpu one run at a time: its two worker environments fill the two cores, which
+            # is how the throughput its frame budget was sized on was measured.
+            args += [f"hydra.launcher.n_jobs={1 if scale == 'cpu' else 2}"]
     return args + list(overrides)
 
 
