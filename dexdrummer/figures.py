@@ -72,7 +72,8 @@ def _stats(values) -> tuple[float, float, int]:
     values = [float(v) for v in values if v is not None]
     if not values:
         return np.nan, 0.0, 0
-    return float(np.mean(values)), float(np.std(values)) if len(values) > 1 else 0.0, len(values)
+    # One seed has no spread: no error bar (nan draws none), rather than a bar of zero.
+    return float(np.mean(values)), float(np.std(values)) if len(values) > 1 else np.nan, len(values)
 
 
 def _plt():
@@ -150,9 +151,9 @@ def fig_grasp(rows, path: Path) -> bool:
                     title += f": reactive/fixed F1 {ratios[d][2]:.2f}x" + (f" (paper {paper:.2f}x)" if paper else "")
                 ax.set_title(title, fontsize=9)
     handles, labels = axes[0][0].get_legend_handles_labels()
-    fig.legend(handles, labels, fontsize=8, loc="upper right", ncol=2)
-    fig.suptitle("Fixed vs reactive grasp (the paper's Fig. 5); error bars: sd over seeds", fontsize=10, x=0.4)
-    fig.tight_layout(rect=(0, 0, 1, 0.95))
+    fig.suptitle("Fixed vs reactive grasp (the paper's Fig. 5); error bars: sd over seeds", fontsize=10, y=0.995)
+    fig.legend(handles, labels, fontsize=8, loc="upper center", bbox_to_anchor=(0.5, 0.96), ncol=2)
+    fig.tight_layout(rect=(0, 0, 1, 0.91))
     fig.savefig(path, dpi=90)
     plt.close(fig)
     return True
@@ -208,6 +209,7 @@ def fig_arm_control(rows, path: Path) -> bool:
             ax.text(xi, 0.05, "not run", ha="center", fontsize=8, color="#555555")
     ax.plot(x, [PAPER["arm_control"][c] for c in CONTROLS], "_", color="#d62728", markersize=24, mew=2.5, label="paper")
     ax.set_xticks(x, [labels[c] for c in CONTROLS], fontsize=8)
+    ax.set_xlim(-0.6, len(CONTROLS) - 0.4)
     ax.set_ylim(0, 1.25)
     ax.set_ylabel("F1")
     ax.grid(axis="y", alpha=0.3)
