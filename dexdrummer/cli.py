@@ -301,11 +301,11 @@ def _cmd_grasp_synth(args: argparse.Namespace) -> int:
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(text)
     if args.json:
-        print(json.dumps([{"seed": c.seed, "cost": round(c.cost, 4), "gaps_mm": c.gaps_mm, **t.to_dict()}
+        print(json.dumps([{"start": c.start, "cost": round(c.cost, 4), "gaps_mm": c.gaps_mm, **t.to_dict()}
                           for c, t in ranked]))
     else:
         for c, t in ranked:
-            print(f"start {c.seed:3d}: score {t.score:6.1f}, fingers {','.join(t.settled_fingers) or '-'}, wrist hold "
+            print(f"start {c.start:3d}: score {t.score:6.1f}, fingers {','.join(t.settled_fingers) or '-'}, wrist hold "
                   f"{t.arm_hold} ({t.arm_drift_mm} mm), finger hold {t.finger_hold} ({t.finger_drift_mm} mm, "
                   f"tip {t.finger_tip_p2p_mm} mm)")
         print(f"wrote {out}")

@@ -1,10 +1,10 @@
-# Written by `dexdrummer grasp-synth n_starts=64 seed=1 top=16` (task unimanual_exercise, physics step 1 ms): the best of 16 candidates by trial score 85.2.
+# Written by `dexdrummer grasp-synth n_starts=64 seed=1 top=16` (task unimanual_exercise, physics step 1 ms): the best of 16 candidates by trial score 85.6.
 # Search: cost 0.004, start 61; gaps to the shaft (mm): {'thumb': -0.5, 'index': -0.5, 'middle': -0.5, 'ring': -0.5, 'little': -0.5};
 #   contacts along the stick from the fulcrum (mm, + toward the tip): {'thumb': 0.0, 'index': 8.0, 'middle': -29.8, 'ring': -55.3, 'little': -79.8};
 #   deepest link into the stick 0.5 mm.
 # Trials (grasp_trials.run_trials): settled fingers ['thumb', 'index', 'middle', 'ring'], settle move 1.18 mm;
-#   wrist strokes hold 0.998, drift 0.83 mm; finger strokes hold 0.943, drift 6.42 mm, tip 17.6 mm;
-#   finger contact fraction {'thumb': 0.978, 'index': 0.963, 'middle': 0.625, 'ring': 0.475, 'little': 0.0}.
+#   wrist strokes hold 0.998, drift 0.83 mm; finger strokes hold 0.905, drift 4.6 mm, tip 23.3 mm;
+#   finger contact fraction {'thumb': 0.945, 'index': 0.95, 'middle': 0.133, 'ring': 0.125, 'little': 0.0}.
 hand_qpos:            # rad, the DG-5F joints rj_dg_<finger>_<joint>
   "1_1": 0.8225
   "1_2": -0.7664

@@ -149,3 +149,28 @@ def quat_from_matrix(R: np.ndarray) -> np.ndarray:
     q = np.zeros(4)
     mujoco.mju_mat2Quat(q, np.asarray(R, dtype=np.float64).reshape(9))
     return q
+
+
+def closing_targets(spec: GraspSpec) -> np.ndarray:
+    """(20,) the servo targets the fingers close with onto the welded stick."""
+    if spec.squeeze == "torque":
+        return torque_squeeze_targets(spec.hand_qpos, spec)
+    return np.where(FLEX_MASK, spec.hand_qpos + spec.squeeze_rad, spec.hand_qpos)
+
+
+def settled_targets(model, actuators: np.ndarray, q: np.ndarray, ctrl: np.ndarray, force: np.ndarray,
+                    spec: GraspSpec) -> np.ndarray:
+    """(20,) the servo targets the settled grasp holds, given one hand's joints ``q``, targets ``ctrl``
+    and actuator forces ``force`` once the stick came to rest. A torque squeeze re-references each
+    flexion target torque / kp past where its joint came to rest (the squeeze is the set torque, not
+    what the closing happened to leave); a relock stiffens the flexion servos in ``model``
+    (``mjModel``) with the settled torque kept."""
+    if spec.squeeze == "torque":
+        return np.where(FLEX_MASK, torque_squeeze_targets(q, spec), ctrl)
+    kp = spec.relock_kp
+    for a in actuators[FLEX_MASK]:
+        model.actuator_gainprm[a, 0] = kp
+        model.actuator_biasprm[a, 1] = -kp
+        model.actuator_biasprm[a, 2] = -kp / 100.0  # kv: the closing servos' damping ratio kept
+        model.actuator_forcerange[a] *= spec.relock_force_scale
+    return np.where(FLEX_MASK, q + force / kp, ctrl)

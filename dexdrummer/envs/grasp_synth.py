@@ -17,8 +17,9 @@ hand's own collision geometry, with MuJoCo's signed distances
   finger direction near ``shaft_angle_deg``) and nearly parallel to the palm.
 
 Every start is drawn from a seeded generator, so a search is deterministic.
-Candidates are then ranked by simulated trials (``grasp_synth_cli``): the
-static search says a grip exists; only the dynamics say it holds.
+Candidates are then ranked by simulated trials (``grasp_trials.rank``, behind
+``dexdrummer grasp-synth``): the static search says a grip exists; only the
+dynamics say it holds.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ import mujoco
 import numpy as np
 from dm_control import mjcf
 
+from dexdrummer.envs.grasp import GraspSpec, quat_from_matrix
 from dexdrummer.envs.models import contact, dg5f, drumstick
 
 # Which hand links count as "the finger touching the stick" for each role.
@@ -59,7 +61,7 @@ class Candidate:
     gaps_mm: dict[str, float] = field(default_factory=dict)  # per finger, the closest link's gap
     positions_mm: dict[str, float] = field(default_factory=dict)  # contact point along the stick
     worst_penetration_mm: float = 0.0
-    seed: int = 0
+    start: int = 0  # which start of the search found it
 
     @property
     def all_touch(self) -> bool:
@@ -117,10 +119,9 @@ class GripModel:
         self.weld_id = p.bind(self._weld).element_id
         self.tip_site = p.bind(self.stick.tip).element_id
         self.fulcrum_site = p.bind(self.stick.fulcrum).element_id
-        self.shaft = self.physics.bind(self.stick.geoms[0]).element_id
-        self.stick_geoms = [self.physics.bind(g).element_id for g in self.stick.geoms]
-        self.geom = {g.name: self.physics.bind(g).element_id for g in self.hand.mjcf_model.find_all("geom")
-                     if g.contype != 0}
+        self.shaft = p.bind(self.stick.geoms[0]).element_id
+        self.stick_geoms = [p.bind(g).element_id for g in self.stick.geoms]
+        self.geom = {g.name: p.bind(g).element_id for g in self.hand.mjcf_model.find_all("geom") if g.contype != 0}
         # Pairs that must not interpenetrate: links of different fingers, fingertip links and the palm.
         finger_of = {name: int(name.split("_")[1]) for name in self.geom if name.startswith(("geom_", "pad_"))}
         names = sorted(finger_of)
@@ -129,14 +130,20 @@ class GripModel:
         self.cross_pairs += [(self.geom[n], self.geom["palm_geom"]) for n in names
                              if n.endswith(("_3", "_4")) or n.startswith("pad_")]
         self._fromto = np.zeros(6)
+        # The hand's compiled servo settings: a trial's squeeze changes them, the next trial restores them.
+        self._servo_defaults = (m.actuator_gainprm.copy(), m.actuator_biasprm.copy(), m.actuator_forcerange.copy())
+
+    def reset(self) -> None:
+        """Back to the model's initial state and servo settings (before a trial)."""
+        m = self.m
+        m.actuator_gainprm[:], m.actuator_biasprm[:], m.actuator_forcerange[:] = self._servo_defaults
+        mujoco.mj_resetData(m, self.d)
 
     def set(self, q: np.ndarray, fulcrum: np.ndarray, axis: np.ndarray) -> None:
         d = self.d
         d.qpos[self.hand_qadr] = q
         mujoco.mj_kinematics(self.m, d)
         P, R = d.xpos[self.palm_body].copy(), d.xmat[self.palm_body].reshape(3, 3).copy()
-        from dexdrummer.envs.grasp import GraspSpec, quat_from_matrix
-
         R_stick = GraspSpec(hand_qpos=q, fulcrum_in_palm=fulcrum, axis_in_palm=axis).stick_rotation_in_palm()
         d.qpos[self.stick_qadr:self.stick_qadr + 3] = P + R @ fulcrum
         d.qpos[self.stick_qadr + 3:self.stick_qadr + 7] = quat_from_matrix(R @ R_stick)
@@ -217,7 +224,8 @@ def _start(model: GripModel, rng: np.random.Generator) -> np.ndarray:
     return np.clip(x, lo + 1e-6, hi - 1e-6)
 
 
-def describe(model: GripModel, x: np.ndarray, t: SynthesisTargets, cost: float, seed: int) -> Candidate:
+def describe(model: GripModel, x: np.ndarray, cost: float, start: int) -> Candidate:
+    """The candidate at search variables ``x``: its gaps, contact positions and penetration."""
     q, fulcrum, axis = _unpack(x)
     model.set(q, fulcrum, axis)
     gaps, pos = {}, {}
@@ -235,7 +243,7 @@ def describe(model: GripModel, x: np.ndarray, t: SynthesisTargets, cost: float, 
     return Candidate(hand_qpos=q.copy(), fulcrum_in_palm=fulcrum.copy(), axis_in_palm=axis.copy(), cost=cost,
                      gaps_mm={k: round(v, 2) for k, v in gaps.items()},
                      positions_mm={k: round(v, 1) for k, v in pos.items()},
-                     worst_penetration_mm=round(-worst * 1000, 2), seed=seed)
+                     worst_penetration_mm=round(-worst * 1000, 2), start=start)
 
 
 def synthesise(n_starts: int = 16, seed: int = 0, targets: SynthesisTargets = SynthesisTargets(),
@@ -253,6 +261,6 @@ def synthesise(n_starts: int = 16, seed: int = 0, targets: SynthesisTargets = Sy
         x0 = _start(model, rng)
         sol = least_squares(lambda x: residuals(model, x, targets), x0, bounds=(lo, hi), max_nfev=max_nfev,
                             diff_step=1e-4, x_scale="jac")
-        out.append(describe(model, sol.x, targets, float(sol.cost), seed=k))
+        out.append(describe(model, sol.x, float(sol.cost), start=k))
     # Ranked by cost; costs equal to 1e-6 keep the start order, so last-bit rounding never reorders.
-    return sorted(out, key=lambda c: (round(c.cost, 6), c.seed))
+    return sorted(out, key=lambda c: (round(c.cost, 6), c.start))

@@ -20,9 +20,6 @@ from dexdrummer.envs.grasp_synth import Candidate, GripModel
 from dexdrummer.envs.models import dg5f
 from dexdrummer.planning.finger_stroke import FingerStrokeParams, finger_offsets, periodic_profile
 
-HELD_RADIUS = 0.02
-
-
 @dataclass
 class TrialResult:
     settle_move_mm: float
@@ -81,14 +78,11 @@ def _in_palm(model: GripModel, point: np.ndarray) -> np.ndarray:
 def settle(model: GripModel, spec: grasp_lib.GraspSpec) -> np.ndarray:
     """Settles the grip from the candidate's pose; returns the servo targets it holds after."""
     m, d = model.m, model.d
-    mujoco.mj_resetData(m, d)
-    flex = grasp_lib.FLEX_MASK
+    model.reset()
     acts = model.hand_act
     if spec.squeeze == "torque":
         grasp_lib.set_torque_squeeze_servos(m, acts, spec)
-        d.ctrl[acts] = grasp_lib.torque_squeeze_targets(spec.hand_qpos, spec)
-    else:
-        d.ctrl[acts] = np.where(flex, spec.hand_qpos + spec.squeeze_rad, spec.hand_qpos)
+    d.ctrl[acts] = grasp_lib.closing_targets(spec)
     model.set(spec.hand_qpos, spec.fulcrum_in_palm, spec.axis_in_palm)
     w = model.weld_id
     m.eq_data[w, :] = 0.0
@@ -102,22 +96,15 @@ def settle(model: GripModel, spec: grasp_lib.GraspSpec) -> np.ndarray:
     d.eq_active[w] = 0
     for _ in range(int(round(0.5 / dt))):
         mujoco.mj_step(m, d)
-    q = d.qpos[model.hand_qadr]
-    if spec.squeeze == "torque":
-        d.ctrl[acts] = np.where(flex, grasp_lib.torque_squeeze_targets(q, spec), d.ctrl[acts])
-    else:
-        tau = d.actuator_force[acts].copy()
-        for a in acts[flex]:
-            m.actuator_gainprm[a, 0] = spec.relock_kp
-            m.actuator_biasprm[a, 1:3] = (-spec.relock_kp, -spec.relock_kp / 100.0)
-            m.actuator_forcerange[a] *= spec.relock_force_scale
-        d.ctrl[acts] = np.where(flex, q + tau / spec.relock_kp, d.ctrl[acts])
+    d.ctrl[acts] = grasp_lib.settled_targets(m, acts, d.qpos[model.hand_qadr], d.ctrl[acts], d.actuator_force[acts],
+                                             spec)
     for _ in range(int(round(0.3 / dt))):
         mujoco.mj_step(m, d)
     return d.ctrl[acts].copy()
 
 
-def _stroke(model: GripModel, targets: np.ndarray, duration_s: float, wrist=None, fingers=None):
+def _stroke(model: GripModel, targets: np.ndarray, duration_s: float, wrist=None, fingers=None,
+            held_radius: float = grasp_lib.GraspSpec.held_radius):
     """Steps ``duration_s`` with the wrist angle ``wrist(t)`` and finger offsets ``fingers(t)``
     (sampled every 10 ms, as the stage's PD updates); returns per-sample drift, held, tip, touch."""
     m, d = model.m, model.d
@@ -135,7 +122,7 @@ def _stroke(model: GripModel, targets: np.ndarray, duration_s: float, wrist=None
         drift[k] = np.linalg.norm(_in_palm(model, d.site_xpos[model.fulcrum_site]) - ref)
         now = touching(model)
         touch.append(now)
-        held[k] = drift[k] <= HELD_RADIUS and {"thumb", "index"} <= now
+        held[k] = drift[k] <= held_radius and {"thumb", "index"} <= now
         tip[k] = _in_palm(model, d.site_xpos[model.tip_site].copy())
     return drift, held, tip, touch
 
@@ -175,7 +162,7 @@ def rank(candidates: list[Candidate], model: GripModel, squeeze: dict | None = N
          stroke: FingerStrokeParams = FingerStrokeParams(), progress=None) -> list[tuple[Candidate, TrialResult]]:
     """Trials for the ``top`` candidates of the search (best cost first, those with every finger
     touching first); the results, best trial score first (ties keep the search's order)."""
-    pool = sorted(candidates, key=lambda c: (not c.all_touch, round(c.cost, 6), c.seed))[:top]
+    pool = sorted(candidates, key=lambda c: (not c.all_touch, round(c.cost, 6), c.start))[:top]
     out = []
     for k, c in enumerate(pool):
         out.append((c, run_trials(model, c, squeeze if squeeze is not None else DEFAULT_SQUEEZE, stroke=stroke)))
@@ -187,7 +174,7 @@ def rank(candidates: list[Candidate], model: GripModel, squeeze: dict | None = N
 def grasp_yaml(candidate: Candidate, trial: TrialResult, squeeze: dict, note: str) -> str:
     """The grasp file of a candidate, its search and trial figures as comments."""
     lines = [f"# {note}",
-             f"# Search: cost {candidate.cost:.3f}, start {candidate.seed}; gaps to the shaft (mm): {candidate.gaps_mm};",
+             f"# Search: cost {candidate.cost:.3f}, start {candidate.start}; gaps to the shaft (mm): {candidate.gaps_mm};",
              f"#   contacts along the stick from the fulcrum (mm, + toward the tip): {candidate.positions_mm};",
              f"#   deepest link into the stick {candidate.worst_penetration_mm} mm.",
              f"# Trials (grasp_trials.run_trials): settled fingers {trial.settled_fingers}, settle move "

@@ -288,9 +288,7 @@ class SongTask(composer.Task):
             d.qpos[self._hand_joint_qadr[h]] = spec.hand_qpos
             if spec.squeeze == "torque":
                 grasp_lib.set_torque_squeeze_servos(m, self._hand_act[h], spec)
-                d.ctrl[self._hand_act[h]] = grasp_lib.torque_squeeze_targets(spec.hand_qpos, spec)
-            else:
-                d.ctrl[self._hand_act[h]] = np.where(flex, spec.hand_qpos + spec.squeeze_rad, spec.hand_qpos)
+            d.ctrl[self._hand_act[h]] = grasp_lib.closing_targets(spec)
         mujoco.mj_kinematics(m.ptr, d.ptr)
         for h in range(self.n_hands):
             spec = spec_of[h]
@@ -316,20 +314,9 @@ class SongTask(composer.Task):
         steps = self._wait_until_still(physics, spec)
         targets = np.zeros((self.n_hands, dg5f.N_JOINTS))
         for h in range(self.n_hands):
-            acts, q = self._hand_act[h], d.qpos[self._hand_joint_qadr[h]]
-            if spec_of[h].squeeze == "torque":
-                # Each flexion target torque / kp past where its joint came to rest: the settled
-                # squeeze is the set torque, not what the closing happened to leave.
-                targets[h] = np.where(flex, grasp_lib.torque_squeeze_targets(q, spec_of[h]), d.ctrl[acts])
-            else:
-                # Relock: stiff flexion servos whose target keeps the settled squeeze.
-                tau, kp = d.actuator_force[acts], spec_of[h].relock_kp
-                for a in acts[flex]:
-                    m.actuator_gainprm[a, 0] = kp
-                    m.actuator_biasprm[a, 1] = -kp
-                    m.actuator_biasprm[a, 2] = -kp / 100.0  # kv: the closing servos' damping ratio kept
-                    m.actuator_forcerange[a] *= spec_of[h].relock_force_scale
-                targets[h] = np.where(flex, q + tau / kp, d.ctrl[acts])
+            acts = self._hand_act[h]
+            targets[h] = grasp_lib.settled_targets(m, acts, d.qpos[self._hand_joint_qadr[h]], d.ctrl[acts],
+                                                   d.actuator_force[acts], spec_of[h])
             d.ctrl[acts] = targets[h]
         if spec.squeeze == "torque":
             steps += self._wait_until_still(physics, spec)

@@ -17,9 +17,6 @@ def model():
 
 def test_the_shipped_grip_touches_with_all_five_fingers_and_nothing_sinks_in(model):
     g = grasp_lib.load_grasp("five_finger")
-    x = np.r_[g.hand_qpos, g.fulcrum_in_palm, 0.0, 0.0]
-    c = grasp_synth.describe(model, x, grasp_synth.SynthesisTargets(), cost=0.0, seed=0)
-    # describe() reads the axis from the angles: give it the file's axis instead.
     model.set(g.hand_qpos, g.fulcrum_in_palm, g.axis_in_palm)
     gaps = {}
     for name, geoms in {"thumb": ["pad_1"], "index": ["geom_2_3"], "middle": ["geom_3_3", "geom_3_4"],
@@ -28,7 +25,6 @@ def test_the_shipped_grip_touches_with_all_five_fingers_and_nothing_sinks_in(mod
     assert all(-0.0011 < v < 0.0001 for v in gaps.values()), gaps  # each finger touches the shaft
     worst = min(model.gap(gid, sg, distmax=0.01)[0] for gid in model.geom.values() for sg in model.stick_geoms)
     assert worst > -0.0011  # no link more than 1 mm into the stick
-    assert c.hand_qpos.shape == (20,)
 
 
 def test_the_shipped_grip_is_the_search_s_result_from_its_start(model):
@@ -44,6 +40,7 @@ def test_the_shipped_grip_is_the_search_s_result_from_its_start(model):
 def test_a_small_search_meets_its_constraints_or_reports_the_gap(model):
     cands = grasp_synth.synthesise(n_starts=3, seed=0, max_nfev=40, model=model)
     assert [round(c.cost, 6) for c in cands] == sorted(round(c.cost, 6) for c in cands)
+    assert sorted(c.start for c in cands) == [0, 1, 2]
     best = cands[0]
     # The fulcrum contacts sit at the stick's fulcrum, the back fingers on the butt side.
     assert abs(best.positions_mm["thumb"]) < 25 and abs(best.positions_mm["index"]) < 25
