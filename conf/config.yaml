@@ -17,7 +17,7 @@ hands: null            # 1 or 2
 segment:
   start_s: null        # performance seconds, after the tempo factor
   duration_s: null
-mapping: null          # note mapping: default, two_drum, or a .yaml/.json file (see conf/mapping/)
+mapping: null          # note mapping: default, two_drum, or a .yaml/.json file (see conf/mappings/)
 video: true            # `dexdrummer play` writes video.mp4
 progress: true         # a progress bar while a job runs
 grasp: null            # reactive (the policy drives the fingers) or fixed (the settled grasp held)

@@ -37,7 +37,7 @@ def group_options(group: str) -> list[str]:
 
 def config_groups() -> list[str]:
     """The groups the root config composes (its defaults list: task, planner, ..., preset). Other
-    folders of ``conf/`` (``mapping/``, ``kit/``) hold files that keys name, not groups."""
+    folders of ``conf/`` (``mappings/``, ``kit/``, ``grasps/``) hold files that keys name, not groups."""
     import yaml
 
     defaults = yaml.safe_load((config_dir() / "config.yaml").read_text()).get("defaults") or []

@@ -130,7 +130,7 @@ def load_mapping(path: str | Path) -> NoteMapping:
 
     The file holds ``pieces`` (piece name to a list of notes) and optionally
     ``dropped`` (``kick`` / ``hihat_pedal`` to a list of notes); see
-    ``conf/mapping/default.yaml``.
+    ``conf/mappings/default.yaml``.
     """
     path = Path(path)
     try:

@@ -41,7 +41,7 @@ def test_user_mapping_file_replaces_the_default(tmp_path):
 
 
 def test_shipped_default_yaml_matches_the_builtin(tmp_path):
-    loaded = load_mapping(REPO / "conf" / "mapping" / "default.yaml")
+    loaded = load_mapping(REPO / "conf" / "mappings" / "default.yaml")
     assert dict(loaded.notes) == dict(DEFAULT_MAPPING.notes)
     assert dict(loaded.dropped) == dict(DEFAULT_MAPPING.dropped)
 
@@ -57,3 +57,13 @@ def test_bad_mapping_files_raise_mapping_error(tmp_path, content):
 def test_unknown_mapping_name():
     with pytest.raises(MappingError, match="unknown mapping"):
         get_mapping("jazz_kit")
+
+
+def test_a_named_mapping_is_a_root_override_not_a_config_group():
+    """``mapping=two_drum`` on the command line: a folder of conf/ named like a root key would make
+    hydra read it as a group (it was conf/mapping/, and the override failed)."""
+    from dexdrummer.config import compose
+    from dexdrummer.envs.torchrl_env import task_config_from
+
+    cfg = compose(["mapping=two_drum", "task=unimanual_two_drum"])
+    assert cfg.mapping == "two_drum" and task_config_from(cfg).mapping == "two_drum"
