@@ -80,3 +80,29 @@ def test_a_figure_is_drawn_only_when_its_ablation_has_runs(tmp_path):
     assert (out / "fig_arm_control.png").is_file()
     assert not (out / "fig_grasp.png").exists() and not (out / "fig_finger_vs_arm.png").exists()
     assert "| arm control | scratch | F1 | 0.5 | not run |" in (out / "report.md").read_text()
+
+
+class _FakeRun:
+    def __init__(self, name, config, f1):
+        self.name, self.state, self.config = name, "finished", config
+        self._history = [{"eval/step": 0, "eval/f1": f1, "eval/stick_hold_ratio": 1.0,
+                          "eval/stick_tip_trajectory_error_m": 0.02, "eval/arm_energy": 5.0}]
+
+    def scan_history(self, keys):
+        return [{k: h[k] for k in keys if k in h} for h in self._history]
+
+
+class _FakeApi:
+    def __init__(self, runs):
+        self._runs = runs
+
+    def runs(self, path, filters=None):
+        return self._runs
+
+
+def test_the_figures_come_from_a_wandb_projects_runs_too(tmp_path):
+    runs = [_FakeRun(f"{c}-{s}", _cfg("arm_control", s, "ccccdddd", control=c), f1)
+            for s in (0, 1) for c, f1 in (("planner_only", 0.8), ("residual", 0.9), ("scratch", 0.4))]
+    path = write_report("wandb:lab/dexdrummer", tmp_path / "r", group="residual", api=_FakeApi(runs))
+    assert (tmp_path / "r" / "fig_arm_control.png").stat().st_size > 10_000
+    assert "| arm control | residual | F1 | 1.0 | 0.90 ± 0.00 (n=2) |" in path.read_text()
