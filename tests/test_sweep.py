@@ -244,8 +244,10 @@ def test_only_a_child_of_the_sweep_watches_it(monkeypatch):
     assert not sweep._watching
 
 
-# Training throughput measured on this two-core machine (README, "Sweeps and the report"): frames/s.
+# Measured on this two-core machine (README, "Sweeps and the report"): training frames/s, and the
+# minutes a run spends outside training (start-up, evaluations, the last evaluation's video).
 MEASURED_FRAMES_PER_S = {"bimanual_song": 85, "unimanual_exercise": 112, "unimanual_two_drum": 112}
+MEASURED_OVERHEAD_MIN = {"bimanual_song": 2.0, "unimanual_exercise": 0.75, "unimanual_two_drum": 1.0}
 
 
 def _composed(name, scale):
@@ -273,8 +275,9 @@ def test_each_ablation_takes_a_cpu_scale_within_150_minutes_and_the_papers(name)
         trained = [r for r in runs if r.get("control") != "planner_only"]
         if scale == "cpu":
             assert cfg.agent.num_envs == 2 and cfg.agent.total_frames is not None
-            minutes = len(trained) * cfg.agent.total_frames / MEASURED_FRAMES_PER_S[cfg.task.name] / 60
-            assert minutes <= 130, minutes  # 150 minutes less start-up and evaluations
+            minutes = len(trained) * (cfg.agent.total_frames / MEASURED_FRAMES_PER_S[cfg.task.name] / 60
+                                      + MEASURED_OVERHEAD_MIN[cfg.task.name])
+            assert minutes <= 135, minutes  # 150 minutes with a margin for the machine's 20% wander
             assert len(params["seed"]) >= 2  # a spread over seeds
         else:
             assert cfg.agent.num_envs == 1024 and cfg.agent.total_frames is None  # 60M / 40M by hands
