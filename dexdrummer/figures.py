@@ -141,6 +141,7 @@ def fig_grasp(rows, path: Path) -> bool:
                 ax.bar(x + (k - 0.5) * 0.38, mean, 0.38, yerr=[s[1] for s in stats], capsize=3,
                        color=colours[g], label=f"{g} grasp", error_kw={"elinewidth": 1})
             ax.set_xticks(x, genres, fontsize=8)
+            ax.set_xlim(-0.6, len(genres) - 0.4)
             ax.set_ylim(0, 1.08)
             ax.set_ylabel(label)
             ax.grid(axis="y", alpha=0.3)

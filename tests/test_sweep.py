@@ -183,11 +183,13 @@ def test_the_slurm_launcher_config_composes():
 
     with initialize_config_dir(str(SWEEPS_DIR), version_base="1.3"):
         cfg = compose("fixed_vs_reactive", return_hydra_config=True,
-                      overrides=[f"hydra.searchpath=[file://{config_dir()}]", "hydra/launcher=submitit_slurm", "hydra.launcher.partition=gpu",
+                      overrides=[f"hydra.searchpath=[file://{config_dir()}]", "scale/fixed_vs_reactive=paper",
+                                 "hydra/launcher=submitit_slurm", "hydra.launcher.partition=gpu",
                                  "hydra.launcher.timeout_min=600", "hydra.launcher.gpus_per_node=1"])
     assert cfg.hydra.launcher._target_.endswith("SlurmLauncher")
     assert cfg.hydra.launcher.partition == "gpu" and cfg.hydra.launcher.timeout_min == 600
     assert "seed" in cfg.hydra.sweeper.params and cfg.task.name == "bimanual_song"
+    assert cfg.agent.num_envs == 1024 and len(cfg.hydra.sweeper.params.song.split(",")) == 12  # the paper's grid
 
 
 def test_an_unknown_sweep_is_one_line(tmp_path):
