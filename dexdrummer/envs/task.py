@@ -280,7 +280,6 @@ class SongTask(composer.Task):
         m, d = physics.model, physics.data
         spec_of = [self.grasp_spec if h == 0 else self.grasp_spec.mirrored() for h in range(self.n_hands)]
         q_arm = self._start_pose(physics)
-        flex = grasp_lib.FLEX_MASK
         for h in range(self.n_hands):
             spec = spec_of[h]
             d.qpos[self._arm_joint_qadr[h]] = q_arm[h]
