@@ -285,6 +285,10 @@ def _end_with_the_sweep(poll_s: float = 1.0) -> None:
         # process, and a SLURM job (which inherits the environment) is no child of the sweep.
         return
     _watching = True
+    # The first job in this worker: a wandb service token here can only be inherited, a service of
+    # the process that started the sweep. Runs of jobs killed with their worker stay open in such a
+    # shared service, and a relaunch then fails with "run ID ... is in use": start our own.
+    os.environ.pop("WANDB_SERVICE", None)
 
     def watch() -> None:
         while not _sweep_gone():
