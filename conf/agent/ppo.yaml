@@ -17,7 +17,14 @@ critic_coef: 0.5
 epochs: 4                 # passes over each collected batch
 minibatch_size: 512
 max_grad_norm: 1.0
-num_envs: 2               # environments stepping in parallel worker processes (1: in this process)
+num_envs: 2               # environments in all (1: one, in this process); envs_per_worker given: its product
+num_workers: null         # worker processes; null: the largest divisor of num_envs up to the cores
+envs_per_worker: null     # environments each worker steps in turn (a SerialEnv); null: num_envs / num_workers
+worker_threads: 1         # torch threads in each worker (it simulates: MuJoCo runs on one thread)
+collector_threads: 1      # torch threads of the collecting process (small-batch policy, parent transforms)
+learner_threads: 1        # torch threads of the updates (the workers wait then); null: every core. On two
+                          # shared cores 2 threads made an update 7-15x slower than 1 (busy cores stall them)
+device: auto              # the learner's device: auto (cuda when present), cpu, cuda[:N]; collection stays on CPU
 frames_per_batch: 2048    # frames collected between updates, over all environments
 total_frames: 200000      # null: the paper's 60M (bimanual) / 40M (unimanual)
 curriculum_frames: 10000  # stick-kit contact off for this many frames first (drive=finger)

@@ -95,40 +95,76 @@ def learning_curve_png(out: Path) -> Path | None:
 
 
 class PPOLearner:
-    """The update: GAE over the batch, then epochs of clipped-PPO minibatch steps on it."""
+    """The update: GAE over the batch, then epochs of clipped-PPO minibatch steps on it.
+
+    On ``agent.device`` (cuda when present, with ``device=auto``): there the learner works on its
+    own copies of the networks and ``learn`` copies the weights back into ``actor`` and ``critic``,
+    which stay on the CPU with the collection. On the CPU they are the same modules.
+    """
 
     def __init__(self, actor, critic, agent):
+        import copy
+
         from torchrl.data import LazyTensorStorage, ReplayBuffer
         from torchrl.data.replay_buffers.samplers import SamplerWithoutReplacement
         from torchrl.objectives import ClipPPOLoss
         from torchrl.objectives.value import GAE
 
         self.agent = agent
+        self.device = torch.device(agent.learner_device)
+        self.actor, self.critic = actor, critic  # the collection's (CPU) networks
+        if self.device.type != "cpu":
+            actor, critic = copy.deepcopy(actor).to(self.device), copy.deepcopy(critic).to(self.device)
+        self.train_actor, self.train_critic = actor, critic
         self.loss = ClipPPOLoss(actor, critic, clip_epsilon=agent.clip_epsilon, entropy_coeff=agent.entropy_coef,
                                 critic_coeff=agent.critic_coef, normalize_advantage=True)
         self.advantage = GAE(gamma=agent.gamma, lmbda=agent.gae_lambda, value_network=critic, average_gae=False)
         self.optim = torch.optim.Adam(self.loss.parameters(), lr=agent.lr)
-        self.buffer = ReplayBuffer(storage=LazyTensorStorage(agent.frames_per_batch),
+        self.buffer = ReplayBuffer(storage=LazyTensorStorage(agent.frames_per_batch, device=self.device),
                                    sampler=SamplerWithoutReplacement(), batch_size=agent.minibatch_size)
         self.updates_per_epoch = max(agent.frames_per_batch // agent.minibatch_size, 1)
 
+    def pull(self) -> None:
+        """The collection's weights into the learner's copies (after a resume loaded them)."""
+        if self.train_actor is not self.actor:
+            self.train_actor.load_state_dict(self.actor.state_dict())
+            self.train_critic.load_state_dict(self.critic.state_dict())
+
+    def _push(self) -> None:
+        if self.train_actor is not self.actor:
+            self.actor.load_state_dict(self.train_actor.state_dict())
+            self.critic.load_state_dict(self.train_critic.state_dict())
+
     def learn(self, batch) -> list[float]:
         """Updates on one collected batch; returns the mean objective, critic and entropy losses."""
-        with torch.no_grad():
-            self.advantage(batch)
-        self.buffer.empty()
-        self.buffer.extend(batch.reshape(-1))
-        losses = []
-        for _ in range(self.agent.epochs):
-            for _ in range(self.updates_per_epoch):
-                terms = self.loss(self.buffer.sample())
-                total = terms["loss_objective"] + terms["loss_critic"] + terms["loss_entropy"]
-                self.optim.zero_grad()
-                total.backward()
-                torch.nn.utils.clip_grad_norm_(self.loss.parameters(), self.agent.max_grad_norm)
-                self.optim.step()
-                losses.append([float(terms[k].detach()) for k in ("loss_objective", "loss_critic", "loss_entropy")])
-        return torch.tensor(losses).mean(0).tolist()
+        # Threads: the workers wait while the learner updates (the collection is synchronous), so
+        # the learner takes learner_threads (default: every core) for its minibatches and gives the
+        # collecting process its collector_threads back afterwards.
+        from dexdrummer.agents.setup import cores
+
+        collecting = torch.get_num_threads()
+        torch.set_num_threads(self.agent.learner_threads or cores())
+        try:
+            batch = batch.to(self.device)
+            with torch.no_grad():
+                self.advantage(batch)
+            self.buffer.empty()
+            self.buffer.extend(batch.reshape(-1))
+            losses = []
+            for _ in range(self.agent.epochs):
+                for _ in range(self.updates_per_epoch):
+                    terms = self.loss(self.buffer.sample())
+                    total = terms["loss_objective"] + terms["loss_critic"] + terms["loss_entropy"]
+                    self.optim.zero_grad()
+                    total.backward()
+                    torch.nn.utils.clip_grad_norm_(self.loss.parameters(), self.agent.max_grad_norm)
+                    self.optim.step()
+                    losses.append(torch.stack([terms[k].detach() for k in
+                                               ("loss_objective", "loss_critic", "loss_entropy")]))
+                self._push()
+            return torch.stack(losses).mean(0).tolist()
+        finally:
+            torch.set_num_threads(collecting)
 
 
 def train(cfg, out: Path) -> dict:
@@ -158,6 +194,9 @@ def train(cfg, out: Path) -> dict:
     if state is not None and int(state["frames"]) >= total:
         raise ConfigError(f"{resume}: already trained for {state['frames']} frames (total_frames {total})")
 
+    # The collecting process's threads (see make_training_env): a ParallelEnv sets them when its
+    # workers start; with one stage in this process they are set here.
+    torch.set_num_threads(agent.collector_threads)
     env = make_training_env(train_task, reward, agent, costs, noise_std, seed)
     eval_env = make_eval_env(eval_task, reward, agent, costs, seed)
     obs_dim = env.observation_spec["observation"].shape[-1]
@@ -170,6 +209,7 @@ def train(cfg, out: Path) -> dict:
     if state is not None:
         try:
             frames = _restore(state, actor, critic, optim, env)
+            learner.pull()
         except ConfigError:
             env.close(raise_if_closed=False)
             eval_env.close(raise_if_closed=False)
@@ -183,9 +223,10 @@ def train(cfg, out: Path) -> dict:
         # again: drop them rather than log those frames twice.
         truncate_to(out, frames)
     (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
-    # Every environment's frames count: the collector's batch spans the workers.
+    # Every environment's frames count: the collector's batch spans the workers. The collection runs
+    # on the CPU whatever agent.device the learner uses; an MLP: no recurrent state to register.
     collector = Collector(env, actor, frames_per_batch=agent.frames_per_batch, total_frames=total - frames,
-                          split_trajs=False, auto_register_policy_transforms=False)  # an MLP: no recurrent state
+                          split_trajs=False, auto_register_policy_transforms=False, device="cpu")
     group = cfg.get("experiment") or train_task.name
     loggers = make_loggers(str(cfg.get("logger", "csv")), out, out.name, group,
                            OmegaConf.to_container(cfg, resolve=True))

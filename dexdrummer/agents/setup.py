@@ -38,6 +38,12 @@ class AgentConfig:
     minibatch_size: int = 512
     max_grad_norm: float = 1.0
     num_envs: int = 2
+    num_workers: int | None = None
+    envs_per_worker: int | None = None
+    worker_threads: int = 1
+    collector_threads: int = 1
+    learner_threads: int | None = 1
+    device: str = "auto"
     frames_per_batch: int = 2048
     total_frames: int | None = 200_000
     curriculum_frames: int = 10_000
@@ -55,6 +61,16 @@ class AgentConfig:
             problems.append(f"control must be one of {', '.join(CONTROLS)}, not {self.control!r}")
         if self.drive not in DRIVES:
             problems.append(f"drive must be finger or arm, not {self.drive!r}")
+        layout = self._layout(problems)
+        if layout is not None:
+            # Frozen: the resolved layout is written once, here, and read everywhere else.
+            object.__setattr__(self, "num_workers", layout[0])
+            object.__setattr__(self, "envs_per_worker", layout[1])
+            object.__setattr__(self, "num_envs", layout[0] * layout[1])
+        if min(self.worker_threads, self.collector_threads, self.learner_threads or 1) < 1:
+            problems.append("worker_threads, collector_threads and learner_threads must be >= 1")
+        if self.device not in ("auto", "cpu") and not self.device.startswith("cuda"):
+            problems.append(f"device must be auto, cpu or cuda[:N], not {self.device!r}")
         if self.num_envs < 1:
             problems.append(f"num_envs must be >= 1, not {self.num_envs}")
         elif self.frames_per_batch < self.num_envs or self.frames_per_batch % self.num_envs:
@@ -75,9 +91,45 @@ class AgentConfig:
         if problems:
             raise ConfigError("agent: " + "; ".join(problems))
 
+    def _layout(self, problems: list) -> tuple[int, int] | None:
+        """(worker processes, environments per worker). ``envs_per_worker`` given: ``num_workers``
+        (default: the cores) of them, and ``num_envs`` is their product. Otherwise ``num_envs`` split
+        over ``num_workers`` (default: the largest divisor of ``num_envs`` that is at most the cores)."""
+        w, k, n = self.num_workers, self.envs_per_worker, self.num_envs
+        if (w is not None and w < 1) or (k is not None and k < 1) or n < 1:
+            problems.append(f"num_envs, num_workers and envs_per_worker must be >= 1, not {n}, {w}, {k}")
+            return None
+        if k is not None:
+            return (w if w is not None else cores()), k
+        if w is None:
+            w = max(d for d in range(1, min(n, cores()) + 1) if n % d == 0)
+        if n % w:
+            problems.append(f"num_envs ({n}) must be a multiple of num_workers ({w}), or give envs_per_worker")
+            return None
+        return w, n // w
+
+    @property
+    def learner_device(self) -> str:
+        """Where the updates run: ``device``, ``auto`` being cuda when one is present."""
+        import torch
+
+        if self.device == "auto":
+            return "cuda" if torch.cuda.is_available() else "cpu"
+        return self.device
+
     def frames_for(self, n_hands: int) -> int:
         """The run's length: ``total_frames``, or the paper's 60M bimanual / 40M unimanual."""
         return self.total_frames if self.total_frames is not None else (60_000_000 if n_hands == 2 else 40_000_000)
+
+
+def cores() -> int:
+    """The cores this process may run on."""
+    import os
+
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
 
 
 def agent_config(cfg) -> AgentConfig:
@@ -131,23 +183,65 @@ def make_agent_env(task_cfg, reward: dict, agent: AgentConfig, arm_costs=None, n
     return env
 
 
+# What leaves a training env each step: the learner reads the observation, reward and done flags,
+# the parent-side transforms (curriculum, normaliser, reward counter) these and the contact switch.
+# The named observations, the privileged "info" and the reward terms stay in the worker: they were
+# most of the ~75 entries the shared buffers moved every step.
+TRAINING_KEYS = ("observation", "reward")
+
+
+def make_worker_env(task_cfg, reward: dict, agent: AgentConfig, arm_costs=None, noise_std: float = 0.0,
+                    seed: int = 0):
+    """One training stage as a worker steps it: ``make_agent_env`` giving out only what training reads."""
+    from torchrl.envs import RemoveEmptySpecs, SelectTransform
+
+    from dexdrummer.envs.keys import CONTACT_SWITCH_KEY
+
+    env = make_agent_env(task_cfg, reward, agent, arm_costs, noise_std, seed)
+    env.append_transform(SelectTransform(*TRAINING_KEYS, CONTACT_SWITCH_KEY))
+    env.append_transform(RemoveEmptySpecs())  # the emptied "info" and "reward_terms"
+    return env
+
+
+def _serial_envs(factory, seeds: list[int]):
+    """One worker's environments, stepped one after the other in that worker."""
+    from torchrl.envs import SerialEnv
+
+    return SerialEnv(len(seeds), factory, create_env_kwargs=[{"seed": s} for s in seeds])
+
+
 def make_training_env(task_cfg, reward: dict, agent: AgentConfig, arm_costs=None, noise_std: float = 0.0,
                       seed: int = 0):
-    """``agent.num_envs`` stages (worker processes when more than one) with the contact curriculum
-    (finger drive), the observation normaliser and the episode-reward counter."""
+    """``agent.num_envs`` stages, ``agent.envs_per_worker`` in each of ``agent.num_workers`` worker
+    processes (in this process when there is one stage), with the contact curriculum (finger drive),
+    the observation normaliser and the episode-reward counter. Environment ``i`` (worker ``i //
+    envs_per_worker``) is seeded ``seed + i``."""
     from torchrl.envs import RewardSum, TransformedEnv, VecNormV2
 
     from dexdrummer.envs.torchrl_env import SleepyParallelEnv
     from dexdrummer.rewards import ContactCurriculum
 
-    if agent.num_envs == 1:
-        env = make_agent_env(task_cfg, reward, agent, arm_costs, noise_std, seed)  # a TransformedEnv already
+    factory = functools.partial(make_worker_env, task_cfg, reward, agent, arm_costs, noise_std)
+    w, k = agent.num_workers, agent.envs_per_worker
+    if w * k == 1:
+        env = factory(seed=seed)  # a TransformedEnv already
     else:
         # One factory for all workers, seeds as its keyword arguments: TorchRL then reads the specs
         # from a single instance (a list of distinct factories made it build every one in this process).
-        factory = functools.partial(make_agent_env, task_cfg, reward, agent, arm_costs, noise_std)
-        env = TransformedEnv(SleepyParallelEnv(agent.num_envs, factory, mp_start_method="fork",
-                                               create_env_kwargs=[{"seed": seed + i} for i in range(agent.num_envs)]))
+        if k > 1:
+            worker, kwargs = (functools.partial(_serial_envs, factory),
+                              [{"seeds": [seed + i * k + j for j in range(k)]} for i in range(w)])
+        else:
+            worker, kwargs = factory, [{"seed": seed + i} for i in range(w)]
+        # Threads: a worker only simulates (MuJoCo is single-threaded, torch there does small per-step
+        # tensor work, where intra-op threads only contend for the cores the other workers need), so
+        # worker_threads (1). The collecting process runs the policy on a batch of num_envs and the
+        # parent-side transforms: small batches, where torch's thread pool costs more than it gives
+        # and steals cores from the workers (6.5 ms vs 0.1 ms per 512-wide layer at batch 1 under
+        # load), so collector_threads (1). The learner takes more while the workers wait (ppo.py).
+        env = TransformedEnv(SleepyParallelEnv(w, worker, mp_start_method="fork", create_env_kwargs=kwargs,
+                                               num_threads=agent.collector_threads,
+                                               num_sub_threads=agent.worker_threads))
     if agent.drive == "finger" and agent.curriculum_frames > 0:
         env.append_transform(ContactCurriculum(agent.curriculum_frames))
     env.append_transform(VecNormV2(in_keys=["observation"], decay=0.9999, reduce_batch_dims=True))

@@ -97,18 +97,7 @@ def test_the_paper_preset_is_the_papers_scale():
     assert (agent.gamma, agent.gae_lambda, agent.cells) == (0.8, 0.9, (512, 512, 512))
 
 
-def test_the_paper_preset_builds_1024_environments_without_starting_them():
-    from dexdrummer.agents.setup import agent_config, make_training_env, reward_config, task_configs
-    from dexdrummer.config import compose
-
-    cfg = compose(["preset=paper", "task=unimanual_exercise", "song=exercise_60"])
-    agent = agent_config(cfg)
-    train_task, _, noise = task_configs(cfg)
-    env = make_training_env(train_task, reward_config(cfg, agent), agent, None, noise, 0)
-    try:
-        assert env.base_env.num_workers == 1024 and env.base_env.is_closed  # no worker process started
-    finally:
-        env.close(raise_if_closed=False)
+# (the paper preset's 1024 environments in one process per core: tests/agents/test_layout.py)
 
 
 @pytest.mark.parametrize("args, message", [
