@@ -23,8 +23,29 @@ REWARD_KEY = "reward"
 TERMS_KEY = "reward_terms"
 
 
+_GAUSSIAN_AT_MARGIN = 0.1
+_GAUSSIAN_SCALE = float(np.sqrt(-2 * np.log(_GAUSSIAN_AT_MARGIN)))
+
+
 def tolerance(distance: torch.Tensor, bound: float, margin: float) -> torch.Tensor:
-    """dm_control's Gaussian tolerance of a distance, on a tensor of any shape."""
+    """dm_control's Gaussian tolerance of a distance, on a tensor of any shape.
+
+    ``dm_rewards.tolerance(d, bounds=(0, bound), margin=margin, sigmoid="gaussian")`` written out in
+    torch (float64, as dm_control computes it): it runs on every step of every training env, where
+    the round trip through numpy and dm_control's checks cost more than the arithmetic.
+    """
+    d = distance.detach().to(torch.float64)
+    in_bounds = (d >= 0.0) & (d <= bound)
+    if margin == 0:
+        value = in_bounds.to(torch.float64)
+    else:
+        x = torch.where(d < 0.0, -d, d - bound) / margin
+        value = torch.where(in_bounds, 1.0, torch.exp(-0.5 * (x * _GAUSSIAN_SCALE) ** 2))
+    return value.to(dtype=torch.float32, device=distance.device)
+
+
+def dm_tolerance(distance: torch.Tensor, bound: float, margin: float) -> torch.Tensor:
+    """``tolerance`` through dm_control itself (the reference the tests hold ``tolerance`` to)."""
     value = dm_rewards.tolerance(distance.detach().cpu().double().numpy(), bounds=(0.0, bound), margin=margin,
                                  sigmoid="gaussian")
     return torch.as_tensor(np.asarray(value), dtype=torch.float32, device=distance.device)

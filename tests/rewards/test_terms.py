@@ -103,3 +103,14 @@ def test_arm_driven_variant_drops_the_arm_penalty():
 def test_defaults_are_the_papers_weights():
     assert [t().weight for t in (FingertipContactReward, FulcrumReward, ArmEnergyPenalty, TrajectoryReward,
                                  DrumHitReward)] == [1.0, 1.0, 0.03, 2.0, 1.0]
+
+
+def test_tolerance_is_dm_controls_to_the_bit():
+    from dexdrummer.rewards.terms import dm_tolerance
+
+    torch.manual_seed(0)
+    d = torch.cat([torch.rand(5000) * 0.3, torch.tensor([0.0, 0.01, 0.04, 0.05, 0.0100001, 1e-9])])
+    for bound, margin in ((0.01, 0.05), (0.04, 0.04), (0.01, 0.0)):
+        assert torch.equal(tolerance(d, bound, margin), dm_tolerance(d, bound, margin)), (bound, margin)
+    assert torch.equal(tolerance(d[:5004].reshape(2, -1, 3)[..., 0], 0.01, 0.05),
+                       dm_tolerance(d[:5004].reshape(2, -1, 3)[..., 0], 0.01, 0.05))
