@@ -1,10 +1,20 @@
-"""How fast training runs on this machine, against collection alone.
+"""How fast training runs on this machine, against collection alone and against the physics.
 
-The limit is the collector itself: PPO cannot produce frames faster than the
-environments step, so ``training_over_collection`` (frames per second with the
-learner's updates, over frames per second of collection alone, same envs and
-policy) says what the learner costs. Goal: >= 0.8. Runs the ``cpu`` preset (two
-environments in worker processes, the paper's 3 x 512 networks) on the exercise.
+The limit is the physics: PPO cannot produce frames faster than MuJoCo steps the model, so
+``physics_limit_frames_per_s`` is the cores the workers use x the raw ``mj_step`` rate of the same
+model / its substeps, and ``train_over_physics_limit`` what training reaches of it (goal >= 0.5).
+``training_over_collection`` (training frames/s over collection alone, same envs and policy) says
+what the learner costs (goal >= 0.8); ``collect_over_bare_env`` (collection over a bare
+``ParallelEnv`` of the same layout and workers, no transforms, no policy) what the training env's
+transforms, the policy and the collector cost on top of stepping (goal >= 0.8).
+
+``parent_us_per_frame_1024`` is the collecting process's cost per frame for a batch of 1024
+environments (the policy, the parent-side transforms and the collector's bookkeeping, on stand-in
+data: a batch env that returns preallocated tensors), and ``projected_frames_per_s_64_cores`` the
+smaller of 64 cores' physics limit x this machine's collection efficiency and 1e6 / that cost.
+
+Runs the ``cpu`` preset (its workers and environments, the paper's 3 x 512 networks) on the
+exercise; ``agent.*`` overrides change the layout (``agent.num_workers=2 agent.envs_per_worker=4``).
 """
 
 from __future__ import annotations
@@ -14,6 +24,115 @@ import time
 DEFAULTS = ["preset=cpu", "task=unimanual_exercise", "song=exercise_120", "randomization=paper",
             "agent.frames_per_batch=1024", "agent.minibatch_size=256"]
 BATCHES = 3
+PROJECTED_CORES = 64
+PARENT_BATCH = 1024
+
+
+def _raw_frames_per_s(task_cfg) -> float:
+    """Control steps per second of raw ``mj_step`` on one core, from the settled state."""
+    import mujoco
+
+    from dexdrummer.envs.torchrl_env import make_env
+
+    env = make_env(task_cfg, seed=0, transforms=False)
+    env.reset()
+    model, s = env.physics.model.ptr, env.task.settled
+    data = mujoco.MjData(model)
+    data.qpos[:], data.ctrl[:] = s.qpos, s.ctrl
+    mujoco.mj_forward(model, data)
+    steps = 100 * task_cfg.n_substeps
+    best = 0.0
+    for _ in range(3):  # the best of three: the machine is shared
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            mujoco.mj_step(model, data)
+        best = max(best, steps / (time.perf_counter() - t0))
+    env.close()
+    return best / task_cfg.n_substeps
+
+
+def _bare_frames_per_s(task_cfg, agent, frames: int) -> float:
+    """Frames/s of a bare ``ParallelEnv`` of the training layout (hold action, no policy)."""
+    import functools
+
+    from torchrl.envs import SerialEnv
+
+    from dexdrummer.envs.torchrl_env import SleepyParallelEnv, make_env
+
+    w, k = agent.num_workers, agent.envs_per_worker
+    bare = functools.partial(make_env, task_cfg, transforms=False)
+    worker = functools.partial(SerialEnv, k, bare) if k > 1 else bare
+    env = SleepyParallelEnv(w, worker, mp_start_method="fork", num_threads=agent.collector_threads,
+                            num_sub_threads=agent.worker_threads)
+    try:
+        env.set_seed(0)
+        td = env.reset()
+        hold = make_env(task_cfg, transforms=False).hold_action()
+        action = hold.expand(env.action_spec.shape).clone()
+        steps = max(frames // (w * k), 1)
+        for _ in range(4):  # warm-up (and the sleepy parent's wait history)
+            td["action"] = action
+            _, td = env.step_and_maybe_reset(td)
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            td["action"] = action
+            _, td = env.step_and_maybe_reset(td)
+        return steps * w * k / (time.perf_counter() - t0)
+    finally:
+        env.close()
+
+
+def _parent_us_per_frame(env, actor, frames_per_batch: int = 16 * PARENT_BATCH) -> float:
+    """The collecting process's microseconds per frame at a batch of 1024 environments: the
+    training env's parent-side transforms over a stand-in env that steps in no time, the policy,
+    the collector's bookkeeping."""
+    import torch
+    from tensordict import TensorDict
+    from torchrl.collectors import Collector
+    from torchrl.data import Composite
+    from torchrl.envs import EnvBase, TransformedEnv
+
+    base = env.base_env
+    batch = torch.Size([PARENT_BATCH])
+
+    class StandIn(EnvBase):
+        def __init__(self):
+            super().__init__(batch_size=batch)
+            one = base.full_observation_spec[(0,) * len(base.batch_size)]
+            self.observation_spec = Composite({k: v for k, v in one.items()}, shape=()).expand(batch).clone()
+            self.action_spec = base.full_action_spec[(0,) * len(base.batch_size)]["action"].expand(
+                *batch, base.action_spec.shape[-1]).clone()
+            self.reward_spec = base.full_reward_spec[(0,) * len(base.batch_size)]["reward"].expand(*batch, 1).clone()
+            self.full_done_spec = base.full_done_spec[(0,) * len(base.batch_size)].expand(batch).clone()
+            state = base.full_state_spec[(0,) * len(base.batch_size)]
+            self.state_spec = state.expand(batch).clone()
+            gen = torch.Generator().manual_seed(0)
+            self._obs = {k: torch.randn(*batch, *v.shape[1:], generator=gen) if v.dtype == torch.float32
+                         else v.zero() for k, v in self.observation_spec.items()}
+            self._next = TensorDict({**self._obs, "reward": torch.randn(*batch, 1, generator=gen),
+                                     **self.full_done_spec.zero()}, batch_size=batch)
+
+        def _reset(self, td=None, **kwargs):
+            return self._next.exclude("reward").clone()
+
+        def _step(self, td):
+            return self._next.clone()  # what reading the workers' shared buffers hands the parent
+
+        def _set_seed(self, seed):
+            return seed
+
+    from dexdrummer.agents.setup import make_training_env  # noqa: F401 - the same transforms, rebuilt
+    standin = TransformedEnv(StandIn(), env.transform.clone())
+    collector = Collector(standin, actor, frames_per_batch=frames_per_batch, total_frames=3 * frames_per_batch,
+                          auto_register_policy_transforms=False, device="cpu")
+    it = iter(collector)
+    next(it)  # warm-up
+    t0 = time.perf_counter()
+    next(it)
+    next(it)
+    seconds = time.perf_counter() - t0
+    collector.shutdown()
+    return 1e6 * seconds / (2 * frames_per_batch)
 
 
 def run(overrides: list[str]) -> dict:
@@ -22,7 +141,7 @@ def run(overrides: list[str]) -> dict:
 
     from dexdrummer.agents.models import make_actor, make_critic
     from dexdrummer.agents.ppo import PPOLearner
-    from dexdrummer.agents.setup import agent_config, make_training_env, reward_config, task_configs
+    from dexdrummer.agents.setup import agent_config, cores, make_training_env, reward_config, task_configs
     from dexdrummer.config import compose
     from dexdrummer.play import arm_costs
 
@@ -30,11 +149,12 @@ def run(overrides: list[str]) -> dict:
     cfg = compose([*DEFAULTS, *overrides])
     agent = agent_config(cfg)
     train_task, _, noise = task_configs(cfg)
+    torch.set_num_threads(agent.collector_threads)  # as ppo.train does
     env = make_training_env(train_task, reward_config(cfg, agent), agent, arm_costs(cfg), noise, 0)
     obs_dim, act_dim = env.observation_spec["observation"].shape[-1], env.action_spec.shape[-1]
     actor, critic = make_actor(obs_dim, act_dim, agent.cells), make_critic(obs_dim, agent.cells)
     learner = PPOLearner(actor, critic, agent)
-    collector = Collector(env, actor, frames_per_batch=agent.frames_per_batch,
+    collector = Collector(env, actor, frames_per_batch=agent.frames_per_batch, device="cpu",
                           total_frames=agent.frames_per_batch * (2 * BATCHES + 1), auto_register_policy_transforms=False)
     batches = iter(collector)
     next(batches)  # warm-up: worker start, first episode
@@ -54,14 +174,32 @@ def run(overrides: list[str]) -> dict:
     collector.shutdown()
     frames = BATCHES * agent.frames_per_batch
     collect_fps, train_fps = frames / collect_s, frames / train_s
-    return {"task": train_task.name, "num_envs": agent.num_envs, "frames_per_batch": agent.frames_per_batch,
-            "epochs": agent.epochs, "cells": list(agent.cells), "collect_frames_per_s": collect_fps,
-            "train_frames_per_s": train_fps, "training_over_collection": train_fps / collect_fps,
-            "learner_share": learn_s / train_s}
+    parent_us = _parent_us_per_frame(env, actor)
+    bare_fps = _bare_frames_per_s(train_task, agent, agent.frames_per_batch)
+    raw = _raw_frames_per_s(train_task)
+    used = min(agent.num_workers, cores())
+    limit = used * raw
+    projected = min(PROJECTED_CORES * raw * collect_fps / limit, 1e6 / parent_us)
+    return {"task": train_task.name, "num_envs": agent.num_envs, "num_workers": agent.num_workers,
+            "envs_per_worker": agent.envs_per_worker, "frames_per_batch": agent.frames_per_batch,
+            "epochs": agent.epochs, "cells": list(agent.cells), "learner_device": agent.learner_device,
+            "collect_frames_per_s": collect_fps, "train_frames_per_s": train_fps,
+            "training_over_collection": train_fps / collect_fps, "learner_share": learn_s / train_s,
+            "cores_used": used, "raw_frames_per_s_per_core": raw, "physics_limit_frames_per_s": limit,
+            "train_over_physics_limit": train_fps / limit, "bare_env_frames_per_s": bare_fps,
+            "collect_over_bare_env": collect_fps / bare_fps, "parent_us_per_frame_1024": parent_us,
+            "projected_frames_per_s_64_cores": projected}
 
 
 def describe(r: dict) -> str:
-    return (f"{r['task']}, {r['num_envs']} envs, batches of {r['frames_per_batch']} frames, {r['epochs']} epochs, "
-            f"MLP {r['cells']}: training {r['train_frames_per_s']:.0f} frames/s, collection alone "
+    return (f"{r['task']}, {r['num_workers']} workers x {r['envs_per_worker']} envs, batches of "
+            f"{r['frames_per_batch']} frames, {r['epochs']} epochs, MLP {r['cells']} (learner on "
+            f"{r['learner_device']}): training {r['train_frames_per_s']:.0f} frames/s, collection alone "
             f"{r['collect_frames_per_s']:.0f} frames/s: training_over_collection {r['training_over_collection']:.2f} "
-            f"(goal >= 0.8; the learner takes {r['learner_share']:.0%} of training time)")
+            f"(goal >= 0.8; the learner takes {r['learner_share']:.0%} of training time)\n"
+            f"physics limit {r['physics_limit_frames_per_s']:.0f} frames/s ({r['cores_used']} cores x "
+            f"{r['raw_frames_per_s_per_core']:.0f}): train_over_physics_limit {r['train_over_physics_limit']:.2f} "
+            f"(goal >= 0.5); bare ParallelEnv {r['bare_env_frames_per_s']:.0f} frames/s: collect_over_bare_env "
+            f"{r['collect_over_bare_env']:.2f} (goal >= 0.8)\n"
+            f"collecting process {r['parent_us_per_frame_1024']:.1f} us/frame at 1024 envs (goal <= 60); "
+            f"projected on {PROJECTED_CORES} cores: {r['projected_frames_per_s_64_cores']:.0f} frames/s")
