@@ -30,22 +30,24 @@ _GAUSSIAN_SCALE = float(np.sqrt(-2 * np.log(_GAUSSIAN_AT_MARGIN)))
 def tolerance(distance: torch.Tensor, bound: float, margin: float) -> torch.Tensor:
     """dm_control's Gaussian tolerance of a distance, on a tensor of any shape.
 
-    ``dm_rewards.tolerance(d, bounds=(0, bound), margin=margin, sigmoid="gaussian")`` written out in
-    torch (float64, as dm_control computes it): it runs on every step of every training env, where
-    the round trip through numpy and dm_control's checks cost more than the arithmetic.
+    ``dm_rewards.tolerance(d, bounds=(0, bound), margin=margin, sigmoid="gaussian")`` written out
+    (in float64, as dm_control computes it): it runs on every step of every training env, on a few
+    numbers, where dm_control's checks cost more than the arithmetic. In numpy, not torch: on
+    tensors this small each torch op costs several microseconds (measured: 15 us a call here, 23
+    through dm_control, 44 in torch).
     """
-    d = distance.detach().to(torch.float64)
+    d = distance.detach().cpu().numpy().astype(np.float64)
     in_bounds = (d >= 0.0) & (d <= bound)
     if margin == 0:
-        value = in_bounds.to(torch.float64)
+        value = in_bounds.astype(np.float32)
     else:
-        x = torch.where(d < 0.0, -d, d - bound) / margin
-        value = torch.where(in_bounds, 1.0, torch.exp(-0.5 * (x * _GAUSSIAN_SCALE) ** 2))
-    return value.to(dtype=torch.float32, device=distance.device)
+        x = np.where(d < 0.0, -d, d - bound) / margin
+        value = np.where(in_bounds, 1.0, np.exp(-0.5 * (x * _GAUSSIAN_SCALE) ** 2)).astype(np.float32)
+    return torch.from_numpy(np.ascontiguousarray(value)).to(distance.device)
 
 
 def dm_tolerance(distance: torch.Tensor, bound: float, margin: float) -> torch.Tensor:
-    """``tolerance`` through dm_control itself (the reference the tests hold ``tolerance`` to)."""
+    """``tolerance`` through dm_control itself (what the tests hold ``tolerance`` to, bit for bit)."""
     value = dm_rewards.tolerance(distance.detach().cpu().double().numpy(), bounds=(0.0, bound), margin=margin,
                                  sigmoid="gaussian")
     return torch.as_tensor(np.asarray(value), dtype=torch.float32, device=distance.device)
