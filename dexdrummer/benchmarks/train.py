@@ -82,7 +82,7 @@ def _bare_frames_per_s(task_cfg, agent, frames: int) -> float:
         env.close()
 
 
-def _parent_us_per_frame(env, actor, frames_per_batch: int = 16 * PARENT_BATCH) -> float:
+def _parent_us_per_frame(env, actor, frames_per_batch: int = 8 * PARENT_BATCH) -> float:
     """The collecting process's microseconds per frame at a batch of 1024 environments: the
     training env's parent-side transforms over a stand-in env that steps in no time, the policy,
     the collector's bookkeeping."""
@@ -123,16 +123,17 @@ def _parent_us_per_frame(env, actor, frames_per_batch: int = 16 * PARENT_BATCH) 
 
     from dexdrummer.agents.setup import make_training_env  # noqa: F401 - the same transforms, rebuilt
     standin = TransformedEnv(StandIn(), env.transform.clone())
-    collector = Collector(standin, actor, frames_per_batch=frames_per_batch, total_frames=3 * frames_per_batch,
+    collector = Collector(standin, actor, frames_per_batch=frames_per_batch, total_frames=6 * frames_per_batch,
                           auto_register_policy_transforms=False, device="cpu")
     it = iter(collector)
     next(it)  # warm-up
-    t0 = time.perf_counter()
-    next(it)
-    next(it)
-    seconds = time.perf_counter() - t0
+    rounds = []
+    for _ in range(5):  # the best batch: on a shared machine the others' load only ever adds
+        t0 = time.perf_counter()
+        next(it)
+        rounds.append(time.perf_counter() - t0)
     collector.shutdown()
-    return 1e6 * seconds / (2 * frames_per_batch)
+    return 1e6 * min(rounds) / frames_per_batch
 
 
 def run(overrides: list[str]) -> dict:
@@ -158,19 +159,20 @@ def run(overrides: list[str]) -> dict:
                           total_frames=agent.frames_per_batch * (2 * BATCHES + 1), auto_register_policy_transforms=False)
     batches = iter(collector)
     next(batches)  # warm-up: worker start, first episode
-    t0 = time.perf_counter()
+    # This machine's speed wanders (and others' simulations share it): a collection-only batch and
+    # a batch with its update, interleaved, so that both see the same load.
+    collect_s = train_s = learn_s = 0.0
     for _ in range(BATCHES):
+        t0 = time.perf_counter()
         next(batches)
-    collect_s = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    learn_s = 0.0
-    for _ in range(BATCHES):
+        collect_s += time.perf_counter() - t0
+        t0 = time.perf_counter()
         batch = next(batches)
         t1 = time.perf_counter()
         learner.learn(batch)
         collector.update_policy_weights_()
         learn_s += time.perf_counter() - t1
-    train_s = time.perf_counter() - t0
+        train_s += time.perf_counter() - t0
     collector.shutdown()
     frames = BATCHES * agent.frames_per_batch
     collect_fps, train_fps = frames / collect_s, frames / train_s

@@ -151,3 +151,14 @@ def test_a_seed_and_layout_reproduce_a_run_exactly(layout_runs):
         assert all(torch.equal(ca[part][k], cb[part][k]) for k in ca[part]), part
     assert all(torch.equal(ca["vecnorm"][k], cb["vecnorm"][k]) for k in ca["vecnorm"]
                if isinstance(ca["vecnorm"][k], torch.Tensor))
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="no CUDA device here")
+def test_the_learner_on_cuda_trains_what_the_cpu_collection_plays(tmp_path):
+    from dexdrummer.agents.checkpoint import load_checkpoint
+
+    out = tmp_path / "cuda"
+    assert main(["train", *LAYOUT, "agent.device=cuda", f"out={out}"]) == 0
+    state = load_checkpoint(out)
+    assert state["frames"] == 128 and all(v.device.type == "cpu" for v in state["actor"].values())
