@@ -64,19 +64,28 @@ def compose(overrides: Sequence[str] = (), config_name: str = "config"):
     """The composed config (an OmegaConf ``DictConfig``) for ``overrides``."""
     from hydra import compose as hydra_compose
     from hydra import initialize_config_dir
-    from hydra.errors import ConfigCompositionException, HydraException
-    from omegaconf.errors import ConfigKeyError, OmegaConfBaseException
+    from hydra.errors import HydraException
+    from omegaconf.errors import OmegaConfBaseException
 
     check_group_choices(overrides)
     try:
         with initialize_config_dir(str(config_dir()), version_base="1.3", job_name="dexdrummer"):
             return hydra_compose(config_name, overrides=list(overrides))
     except (HydraException, OmegaConfBaseException) as exc:
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        if isinstance(exc, ConfigCompositionException) and isinstance(exc.__cause__, ConfigKeyError):
-            key = first.split("'")[1] if first.count("'") >= 2 else first
-            raise ConfigError(f"unknown key {key!r} (`dexdrummer config` prints every key)") from None
-        raise ConfigError(f"bad config: {first}") from None
+        raise composition_error(exc, key_hint=" (`dexdrummer config` prints every key)") from None
+
+
+def composition_error(exc: Exception, prefix: str = "", key_hint: str = "") -> ConfigError:
+    """Hydra's failure to compose a config as one line: an unknown key named (with ``key_hint``),
+    anything else by its first line; ``prefix`` says whose config it was (default "bad config: ")."""
+    from hydra.errors import ConfigCompositionException
+    from omegaconf.errors import ConfigKeyError
+
+    first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+    if isinstance(exc, ConfigCompositionException) and isinstance(exc.__cause__, ConfigKeyError):
+        key = first.split("'")[1] if first.count("'") >= 2 else first
+        return ConfigError(f"{prefix}unknown key {key!r}{key_hint}")
+    return ConfigError(f"{prefix or 'bad config: '}{first}")
 
 
 def unknown_keys(base, overrides) -> list[str]:

@@ -24,7 +24,7 @@ import traceback
 from pathlib import Path
 
 from dexdrummer.agents.runs import TrainingInterrupted
-from dexdrummer.config import ConfigError, config_dir
+from dexdrummer.config import ConfigError, composition_error, config_dir
 
 log = logging.getLogger(__name__)
 SWEEPS_DIR = Path(__file__).resolve().parents[1] / "sweeps"
@@ -87,9 +87,9 @@ def check_overrides(name: str, overrides: list[str]) -> None:
     line before any run starts, rather than hydra's multi-line message or every run failing alike.
     What only a run can find out (a song that does not resolve, a checkpoint) is left to the runs."""
     from hydra import compose, initialize_config_dir
-    from hydra.errors import ConfigCompositionException, HydraException
+    from hydra.errors import HydraException
     from omegaconf import OmegaConf
-    from omegaconf.errors import ConfigKeyError, OmegaConfBaseException
+    from omegaconf.errors import OmegaConfBaseException
 
     from dexdrummer.agents.setup import agent_config
     from dexdrummer.config import check_group_choices
@@ -112,11 +112,7 @@ def check_overrides(name: str, overrides: list[str]) -> None:
             with initialize_config_dir(str(SWEEPS_DIR), version_base="1.3"):
                 cfg = compose(name, overrides=[f"hydra.searchpath=[file://{config_dir()}]", *point])
         except (HydraException, OmegaConfBaseException) as exc:
-            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-            if isinstance(exc, ConfigCompositionException) and isinstance(exc.__cause__, ConfigKeyError):
-                key = first.split("'")[1] if first.count("'") >= 2 else first
-                raise ConfigError(f"sweep {name}: unknown key {key!r}") from None
-            raise ConfigError(f"sweep {name}: {first}") from None
+            raise composition_error(exc, prefix=f"sweep {name}: ") from None
         condition = cfg.get("condition")
         if condition is not None:
             if condition not in (cfg.get("conditions") or {}):
