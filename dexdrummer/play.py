@@ -115,7 +115,7 @@ def finger_loop(task, physics, params):
     hand_of = np.asarray(task.hands_of_hits.hand_of_hit)
     hold = task.hold_action().reshape(task.n_hands, -1)
     dt, n = task.cfg.control_timestep, task.n_steps
-    t = (np.arange(1, n + 1)) * dt + params.lead_s
+    t = np.arange(1, n + 1) * dt + params.lead_s
     arm = np.zeros((task.n_hands, 7))
     fingers = np.repeat(task.settled.hand_targets[:, None], n, axis=1)
     start = task.settled.qpos[task._arm_joint_qadr]

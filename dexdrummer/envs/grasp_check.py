@@ -143,10 +143,11 @@ def check_finger_strokes(cfg: TaskConfig, rates_hz=(2.0, 4.0), duration_s: float
         raise ValueError("finger strokes need task.grasp_mode=reactive (the fixed grasp has no finger actions)")
     stroke = stroke or FingerStrokeParams()
     reports = []
+    run = replace(cfg, terminate_on_drop=False, lead_in_s=0.0, tail_s=0.0)
+    run = replace(run, tail_s=max(duration_s + RAMP_S + 0.1 - _song_length(run), 0.0))
+    # One stage for every rate: each starts from the same settled state after a reset.
+    env = make_composer_env(run, seed=seed)
     for rate in rates_hz:
-        run = replace(cfg, terminate_on_drop=False, lead_in_s=0.0, tail_s=0.0)
-        run = replace(run, tail_s=max(duration_s + RAMP_S + 0.1 - _song_length(run), 0.0))
-        env = make_composer_env(run, seed=seed)
         env.reset()
         task, physics = env.task, env.physics
         piece = _nearest_piece(task, physics, hand)
