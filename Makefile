@@ -11,6 +11,9 @@ STAMP := $(VENV)/.installed
 TORCH_SPEC ?= torch==2.13.0
 PYTEST_ARGS ?= -n 2
 EGL_PACKAGES := libegl1 libegl-mesa0 libgl1-mesa-dri
+# The sound of a performance (played.wav, video.mp4's track): FluidSynth and a small GM soundfont.
+# Without recommends: fluidsynth recommends qt6 and a desktop's audio stack, none of it needed here.
+AUDIO_PACKAGES := fluidsynth timgm6mb-soundfont
 
 .PHONY: install demo test test-fast sysdeps clean
 
@@ -25,8 +28,8 @@ $(STAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e ".[dev]"
 	touch $(STAMP)
 
-# Offscreen rendering (MUJOCO_GL=egl) needs Mesa's EGL. Installed when missing and we are root;
-# otherwise say what to install.
+# Offscreen rendering (MUJOCO_GL=egl) needs Mesa's EGL, a performance's sound FluidSynth and a GM
+# soundfont. Each is installed when missing and we are root; otherwise one line says what to install.
 sysdeps:
 	@if ! ldconfig -p 2>/dev/null | grep -q libEGL_mesa; then \
 	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
@@ -35,6 +38,15 @@ sysdeps:
 	     (apt-get update -qq >/dev/null 2>&1 && apt-get install -y -qq $(EGL_PACKAGES) >/dev/null)); \
 	  else \
 	    echo "warning: offscreen rendering needs $(EGL_PACKAGES) (install them as root)"; \
+	  fi; \
+	fi
+	@if ! command -v fluidsynth >/dev/null || [ ! -e /usr/share/sounds/sf2/TimGM6mb.sf2 -a ! -e /usr/share/sounds/sf2/default-GM.sf2 ]; then \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+	    echo "installing $(AUDIO_PACKAGES) for the sound of performances"; \
+	    (apt-get install -y -qq --no-install-recommends $(AUDIO_PACKAGES) >/dev/null 2>&1 || \
+	     (apt-get update -qq >/dev/null 2>&1 && apt-get install -y -qq --no-install-recommends $(AUDIO_PACKAGES) >/dev/null)); \
+	  else \
+	    echo "warning: the sound of performances needs $(AUDIO_PACKAGES) (install them as root); videos stay silent"; \
 	  fi; \
 	fi
 

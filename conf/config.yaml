@@ -1,6 +1,7 @@
 # DexDrummer's root config. Every job composes it; override any key on the command line:
 #   dexdrummer env-info task=unimanual_exercise task.lookahead=10
 #   dexdrummer play song=funk_hard tempo_scale=2 video=false out=runs/funk
+#   dexdrummer play video.cameras=drummer,front audio.reference=true
 defaults:
   - task: bimanual_song   # the stage: conf/task/{bimanual_song,unimanual_exercise,unimanual_two_drum}.yaml
   - planner: default     # primitives and arm optimiser: conf/planner/default.yaml
@@ -18,7 +19,18 @@ segment:
   start_s: null        # performance seconds, after the tempo factor
   duration_s: null
 mapping: null          # note mapping: default, two_drum, or a .yaml/.json file (see conf/mappings/)
-video: true            # `dexdrummer play` writes video.mp4
+video:                 # a performance's video.mp4 (play, eval, training's last evaluation); video=false: none
+  enabled: true
+  cameras: [drummer]   # tiled views: drummer, front, overhead, side, behind, hand_right, hand_left
+  fps: 60              # frames rendered from the physics at this rate, not only at the 20 Hz control steps
+  width: 640           # of each view (at most 1280 x 960)
+  height: 480
+  quality: fast        # fast: no shadows, reflections or antialiasing; full: all three, about 3x the render time
+audio:                 # played.wav from the played hits (FluidSynth), the sound of video.mp4; audio=false: none
+  enabled: true
+  reference: false     # true: the score's own sound on the right channel, the played hits on the left
+  soundfont: null      # a General MIDI .sf2; null: the system's (Debian's timgm6mb-soundfont)
+  gain: 0.6
 progress: true         # a progress bar while a job runs
 grasp: null            # reactive (the policy drives the fingers) or fixed (the settled grasp held)
 control: null          # training: residual, scratch or planner_only (agent.control)

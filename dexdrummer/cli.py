@@ -220,7 +220,7 @@ def _cmd_grasp_check(args: argparse.Namespace) -> int:
     cfg = load_task_config(hydra)
     if mode == "fingers":
         from dexdrummer.config import compose
-        from dexdrummer.play import finger_params
+        from dexdrummer.planning.actions import finger_params
 
         stroke = finger_params(compose(hydra))
         rates = [_positive(own, "rate_hz", r) for r in own.get("rate_hz", "2,4").split(",")]
@@ -274,7 +274,7 @@ def _cmd_grasp_synth(args: argparse.Namespace) -> int:
     from dexdrummer.config import ConfigError, compose
     from dexdrummer.envs import grasp_synth, grasp_trials
     from dexdrummer.envs.torchrl_env import load_task_config
-    from dexdrummer.play import finger_params
+    from dexdrummer.planning.actions import finger_params
 
     own, hydra = _split_own(args.overrides, ("out", "n_starts", "seed", "top"))
     cfg = load_task_config(hydra)
@@ -335,7 +335,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
     from dexdrummer.agents.ppo import train
     from dexdrummer.agents.runs import TrainingInterrupted, resumed_config, run_of
     from dexdrummer.config import compose
-    from dexdrummer.play import run_path
+    from dexdrummer.performance import run_path
 
     # Training randomises the stage as the paper does unless told otherwise; evaluation never does.
     chosen = any(o.split("=", 1)[0].lstrip("+~") == "randomization" for o in args.overrides)
@@ -358,15 +358,22 @@ def _cmd_train(args: argparse.Namespace) -> int:
     return 0
 
 
+MEDIA_KEYS = ("video", "audio")  # a performance's video.* and audio.* (conf/config.yaml)
+
+
 def _cmd_eval(args: argparse.Namespace) -> int:
     from omegaconf import OmegaConf
 
     from dexdrummer.agents.evaluate import run_eval
+    from dexdrummer.config import compose
 
-    own, rest = _split_own(args.overrides, ("checkpoint", "out", "video"))
-    cfg = OmegaConf.create({"checkpoint": own.get("checkpoint"), "out": own.get("out"),
-                            "video": own.get("video", "true").lower() in ("1", "true", "yes")})
-    m = run_eval(cfg, _dotlist(rest))
+    own, rest = _split_own(args.overrides, ("checkpoint", "out"))
+    # The video and sound are this command's (conf/config.yaml's keys, the run's own aside).
+    media = [o for o in rest if o.split("=", 1)[0].lstrip("+").split(".", 1)[0] in MEDIA_KEYS]
+    composed = compose(media)
+    cfg = OmegaConf.create({"checkpoint": own.get("checkpoint"), "out": own.get("out"), "video": composed.video,
+                            "audio": composed.audio})
+    m = run_eval(cfg, _dotlist([o for o in rest if o not in media]))
     print(f"{m['song']}: F1 {m['f1']:.3f} (precision {m['precision']:.3f}, recall {m['recall']:.3f}), stick held "
           f"{m['stick_hold_ratio']:.2f}, tip error {m['stick_tip_trajectory_error_m'] * 1000:.0f} mm -> {m['out']}")
     return 0
@@ -498,7 +505,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
 
     p = add("play", _cmd_play, "perform a song with the planner and score it (song=NAME_OR_PATH "
-                               "[tempo_scale=3] [hands=2] [video=true] [out=DIR] [task=...])")
+                               "[tempo_scale=3] [hands=2] [video=false] [video.cameras=drummer,front] "
+                               "[video.fps=60] [audio.reference=true] [out=DIR] [task=...])")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
 
     p = add("train", _cmd_train, "train a policy with PPO ([preset=smoke|cpu|paper] [task=...] [song=...] "
@@ -506,7 +514,8 @@ def build_parser() -> argparse.ArgumentParser:
                                  "[logger=csv|wandb|tensorboard] [resume=DIR] [out=DIR])")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
 
-    p = add("eval", _cmd_eval, "evaluate a trained policy as `play` does (checkpoint=PATH [song=...] [out=DIR])")
+    p = add("eval", _cmd_eval, "evaluate a trained policy as `play` does (checkpoint=PATH [song=...] "
+                                     "[video.KEY=VALUE] [audio.KEY=VALUE] [out=DIR])")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
 
     p = add("deploy", _cmd_deploy, "run a trained policy at 20 Hz on a robot and score it (checkpoint=PATH "

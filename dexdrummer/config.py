@@ -60,6 +60,19 @@ def check_group_choices(overrides: Sequence[str]) -> None:
             raise ConfigError(f"no {group} {value!r} (options: {', '.join(options)})")
 
 
+# Keys that hold a list, which a command line writes comma-separated (``video.cameras=drummer,front``):
+# hydra reads a bare comma-separated value as a sweep and refuses it outside one.
+LIST_KEYS = ("video.cameras",)
+
+
+def bracket_lists(override: str) -> str:
+    """``KEY=a,b`` as ``KEY=[a,b]`` for the ``LIST_KEYS``; any other override as it is."""
+    key, sep, value = override.partition("=")
+    if sep and key.lstrip("+") in LIST_KEYS and "," in value and not value.lstrip().startswith("["):
+        return f"{key}=[{value}]"
+    return override
+
+
 def compose(overrides: Sequence[str] = (), config_name: str = "config"):
     """The composed config (an OmegaConf ``DictConfig``) for ``overrides``."""
     from hydra import compose as hydra_compose
@@ -70,7 +83,7 @@ def compose(overrides: Sequence[str] = (), config_name: str = "config"):
     check_group_choices(overrides)
     try:
         with initialize_config_dir(str(config_dir()), version_base="1.3", job_name="dexdrummer"):
-            return hydra_compose(config_name, overrides=list(overrides))
+            return hydra_compose(config_name, overrides=[bracket_lists(o) for o in overrides])
     except (HydraException, OmegaConfBaseException) as exc:
         raise composition_error(exc, key_hint=" (`dexdrummer config` prints every key)") from None
 
@@ -79,10 +92,11 @@ def composition_error(exc: Exception, prefix: str = "", key_hint: str = "") -> C
     """Hydra's failure to compose a config as one line: an unknown key named (with ``key_hint``),
     anything else by its first line; ``prefix`` says whose config it was (default "bad config: ")."""
     from hydra.errors import ConfigCompositionException
-    from omegaconf.errors import ConfigKeyError
+    from omegaconf.errors import ConfigAttributeError, ConfigKeyError
 
     first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-    if isinstance(exc, ConfigCompositionException) and isinstance(exc.__cause__, ConfigKeyError):
+    # A key under no known node is a ConfigKeyError; one under a known node (video.bogus) an attribute error.
+    if isinstance(exc, ConfigCompositionException) and isinstance(exc.__cause__, (ConfigKeyError, ConfigAttributeError)):
         key = first.split("'")[1] if first.count("'") >= 2 else first
         return ConfigError(f"{prefix}unknown key {key!r}{key_hint}")
     return ConfigError(f"{prefix or 'bad config: '}{first}")

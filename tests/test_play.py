@@ -81,7 +81,7 @@ def test_play_all_with_an_unknown_song_is_one_line_and_plays_nothing(tmp_path):
 def test_the_planner_config_reaches_the_stick_plan():
     from dexdrummer.config import ConfigError, compose
     from dexdrummer.envs.torchrl_env import task_config_from
-    from dexdrummer.play import arm_costs
+    from dexdrummer.planning.actions import arm_costs
 
     cfg = compose(["planner.primitives.max_lift=0.05", "planner.arm.posture=0.01"])
     assert task_config_from(cfg).primitives.max_lift == 0.05

@@ -193,23 +193,25 @@ def test_failed_runs_are_those_whose_last_attempt_left_an_error(tmp_path):
 
 
 def test_a_long_performance_is_announced_and_logs_its_progress(caplog, monkeypatch):
-    import dexdrummer.play as play
     from dexdrummer.envs.torchrl_env import load_task_config, make_env
+    from dexdrummer.play import warn_if_long
 
     cfg = load_task_config(["song=exercise_60", "tempo_scale=30"], name="unimanual_exercise")  # 150 s
     with caplog.at_level("WARNING", logger="dexdrummer.play"):
-        play.warn_if_long(cfg)
+        warn_if_long(cfg)
     assert "exercise_60: 5 hits over 151 s (0.03 hits/s)" in caplog.text and "segment.duration_s=S plays a part" in caplog.text
     caplog.clear()
     short = load_task_config(["song=exercise_60", "segment.duration_s=1.0"], name="unimanual_exercise")
-    play.warn_if_long(short)
+    warn_if_long(short)
     assert caplog.text == ""
     # Progress: a line at every tenth of a performance counted as long (here a 2 s one).
-    monkeypatch.setattr(play, "LONG_PERFORMANCE_S", 1.0)
+    import dexdrummer.performance.record as record
+
+    monkeypatch.setattr(record, "LONG_PERFORMANCE_S", 1.0)
     env = make_env(short, seed=0)
     hold = env.base_env.hold_action()
-    with caplog.at_level("INFO", logger="dexdrummer.play"):
-        play.perform(env, lambda td, k: td.set("action", hold), progress=True)
+    with caplog.at_level("INFO", logger="dexdrummer.performance.record"):
+        record.perform(env, lambda td, k: td.set("action", hold), progress=True)
     lines = [r.getMessage() for r in caplog.records if r.getMessage().startswith("played ")]
     assert len(lines) == 10 and lines[0].startswith("played 4 of 40 steps (10%)"), lines
 

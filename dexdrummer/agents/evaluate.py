@@ -1,8 +1,8 @@
 """Evaluation of a policy: one deterministic episode, scored as ``dexdrummer play`` scores one.
 
-``dexdrummer eval checkpoint=PATH [song=...]`` writes what ``play`` writes (``metrics.json``,
-``played.mid``, ``timeline.png``, ``video.mp4``, ``config.yaml``), so trained and planner-only
-performances compare file for file.
+``dexdrummer eval checkpoint=PATH [song=...]`` writes what ``play`` writes, through the same
+``dexdrummer.performance`` (``metrics.json``, ``played.mid``, ``timeline.png``, ``played.wav``,
+``video.mp4``, ``config.yaml``), so trained and planner-only performances compare file for file.
 """
 
 from __future__ import annotations
@@ -34,28 +34,32 @@ def zero_actor(action_dim: int):
     return act
 
 
-def episode(env, actor, video: bool = False):
-    """One deterministic episode of ``actor`` on ``env``: (metrics, record, match)."""
-    from dexdrummer.play import perform, performance_metrics
+def episode(env, actor, video=None):
+    """One deterministic episode of ``actor`` on ``env``, with ``video`` (a ``VideoRecorder``)
+    recording it: (metrics, record, match)."""
+    from dexdrummer.performance import perform, performance_metrics
 
     record = perform(env, policy_actor(actor), video=video, progress=False)
     metrics, match = performance_metrics(env.base_env.task, record)
     return metrics, record, match
 
 
-def evaluate(env, actor, baseline: bool = True, frames: list | None = None) -> dict:
+def evaluate(env, actor, baseline: bool = True, video: Path | None = None, media=None) -> dict:
     """Metrics of one deterministic episode of ``actor`` on ``env`` (``make_eval_env``); with
-    ``baseline`` also the zero-residual episode's F1 as ``planner_only_f1``. A list passed as
-    ``frames`` receives the episode's video frames."""
-    from dexdrummer.play import perform, performance_metrics
+    ``baseline`` also the zero-residual episode's F1 as ``planner_only_f1``. With a ``video``
+    path the episode is also recorded there, with its sound beside it (``.wav``), as ``media``
+    (``MediaSettings``) says; their figures join the metrics."""
+    from dexdrummer.performance import MediaSettings, perform, performance_metrics
+    from dexdrummer.performance.outputs import write_media
 
     extra = {}
     if baseline:
         record = perform(env, zero_actor(env.action_spec.shape[-1]), progress=False)
         extra["planner_only_f1"] = performance_metrics(env.base_env.task, record)[0]["f1"]
-    metrics, record, _ = episode(env, actor, video=frames is not None)
-    if frames is not None:
-        frames.extend(record["frames"])
+    media = media or MediaSettings()
+    metrics, record, _ = episode(env, actor, video=media.recorder(Path(video)) if video is not None else None)
+    if video is not None:
+        metrics.update(write_media(env.base_env.task, record, media, Path(video).with_suffix(".wav")))
     return {**metrics, **extra}
 
 
@@ -88,10 +92,12 @@ def run_eval(cfg, overrides_cfg=None) -> dict:
     from dexdrummer.agents.models import make_actor
     from dexdrummer.agents.setup import agent_config, make_eval_env, reward_config, task_configs, vecnorm_of
     from dexdrummer.config import ConfigError
-    from dexdrummer.play import arm_costs, run_dir, write_performance
+    from dexdrummer.performance import media_settings, run_dir, write_performance
+    from dexdrummer.planning.actions import arm_costs
 
     if not cfg.get("checkpoint"):
         raise ConfigError("eval needs checkpoint=PATH (a run directory or a .pt file)")
+    media = media_settings(cfg)
     state = load_checkpoint(cfg.checkpoint)
     t0 = time.perf_counter()
     # The run's own config, with what this command line changes on top (song, segment, ...).
@@ -108,12 +114,14 @@ def run_eval(cfg, overrides_cfg=None) -> dict:
     except RuntimeError as exc:
         raise ConfigError(f"the checkpoint's policy does not fit this task ({str(exc).splitlines()[0]})") from None
     vecnorm_of(env).load_state_dict(state["vecnorm"])
+    if media.video.enabled:
+        media.video.camera_names(env.base_env.task)  # an unknown camera fails before anything is written
     out = run_dir(cfg.get("out"), "eval")
     (out / "config.yaml").write_text(OmegaConf.to_yaml(run_cfg, resolve=True))
-    metrics, record, match = episode(env, actor, video=bool(cfg.get("video", True)))
+    metrics, record, match = episode(env, actor, video=media.recorder(Path(out) / "video.mp4"))
     metrics.update({"checkpoint": str(cfg.checkpoint), "frames": int(state["frames"]),
                     "wall_s": time.perf_counter() - t0})
-    write_performance(Path(out), env.base_env.task, record, metrics, match)
+    write_performance(Path(out), env.base_env.task, record, metrics, match, media)
     env.close()
     metrics["out"] = str(out)
     return metrics

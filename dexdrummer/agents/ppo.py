@@ -175,7 +175,8 @@ def train(cfg, out: Path) -> dict:
     from torchrl.collectors import Collector
     from tqdm import tqdm
 
-    from dexdrummer.play import arm_costs
+    from dexdrummer.performance import media_settings
+    from dexdrummer.planning.actions import arm_costs
 
     set_composite_lp_aggregate(False).set()
     agent = agent_config(cfg)
@@ -184,6 +185,7 @@ def train(cfg, out: Path) -> dict:
     train_task, eval_task, noise_std = task_configs(cfg)
     reward = reward_config(cfg, agent)
     costs = arm_costs(cfg)
+    media = media_settings(cfg)  # the last evaluation's video and sound
     seed = int(cfg.get("seed", 0))
     torch.manual_seed(seed)
     resume = _resume_path(cfg.get("resume"))
@@ -233,7 +235,8 @@ def train(cfg, out: Path) -> dict:
                            OmegaConf.to_container(cfg, resolve=True),
                            OmegaConf.to_container(cfg.wandb, resolve=True) if cfg.get("wandb") else None)
     bar = tqdm(total=total, initial=frames, unit="frame", desc="training", disable=not cfg.get("progress", True))
-    run = _Run(collector, learner, env, eval_env, actor, critic, cfg, agent, out, loggers, bar, total, frames)
+    run = _Run(collector, learner, env, eval_env, actor, critic, cfg, agent, out, loggers, bar, total, frames,
+               media=media)
     stop = StopOnSignal()
     try:
         with stop.installed():
@@ -271,6 +274,7 @@ class _Run:
     total: int
     frames: int = 0
     last_eval: dict = field(default_factory=dict)
+    media: Any = None  # the last evaluation's video and sound (MediaSettings)
 
     def loop(self, stop: StopOnSignal, frames: int) -> None:
         agent, out, loggers = self.agent, self.out, self.loggers
@@ -306,7 +310,8 @@ class _Run:
                 if frames >= next_eval or frames >= self.total or out_of_time:
                     self.last_eval = _evaluate(self.eval_env, self.env, self.actor, out, frames, loggers,
                                                video=frames >= self.total or out_of_time,
-                                               planner_only_f1=self.last_eval.get("planner_only_f1"))
+                                               planner_only_f1=self.last_eval.get("planner_only_f1"),
+                                               media=self.media)
                     next_eval += agent.eval_every_frames
                 if frames >= next_ckpt or frames >= self.total or out_of_time:
                     save_checkpoint(out, frames, self.actor, self.critic, self.learner.optim, self.env, self.cfg)
@@ -323,29 +328,30 @@ class _Run:
 
 
 def _evaluate(eval_env, train_env, actor, out: Path, frames: int, loggers, video: bool = False,
-              planner_only_f1: float | None = None) -> dict:
+              planner_only_f1: float | None = None, media=None) -> dict:
     """A deterministic evaluation, written to ``eval/step_N.json``; with ``video`` (the run's last
-    one) also ``eval/step_N.mp4``, logged to wandb when that is the logger and moviepy is there.
-    The planner-only episode is played only when ``planner_only_f1`` is not given: the evaluation
-    stage is deterministic and a zero action ignores the policy, so it scores the same every time."""
+    one) also ``eval/step_N.mp4`` with its sound (``eval/step_N.wav``), as ``media`` says
+    (``dexdrummer.performance``, as ``play`` and ``eval`` write theirs), logged to wandb when that
+    is the logger and moviepy is there. The planner-only episode is played only when
+    ``planner_only_f1`` is not given: the evaluation stage is deterministic and a zero action
+    ignores the policy, so it scores the same every time."""
+    from dexdrummer.performance import MediaSettings
+
+    media = media or MediaSettings()
     vecnorm_of(eval_env).load_state_dict(vecnorm_of(train_env).state_dict())
-    images = [] if video else None
-    metrics = evaluate(eval_env, actor, baseline=planner_only_f1 is None, frames=images)
+    (out / "eval").mkdir(exist_ok=True)
+    path = out / "eval" / f"step_{frames}.mp4"
+    record_video = video and media.video.enabled
+    metrics = evaluate(eval_env, actor, baseline=planner_only_f1 is None, video=path if record_video else None,
+                       media=media)
     if planner_only_f1 is not None:
         metrics["planner_only_f1"] = planner_only_f1
-    (out / "eval").mkdir(exist_ok=True)
     (out / "eval" / f"step_{frames}.json").write_text(json.dumps({"frames": frames, **metrics}, indent=2))
-    if images:
-        import imageio.v2 as imageio
-        import numpy as np
-
-        fps = round(1 / eval_env.base_env.task.cfg.control_timestep)
-        imageio.mimwrite(out / "eval" / f"step_{frames}.mp4", images, fps=fps, macro_block_size=8)
+    if record_video:
         for lg in loggers:
             if type(lg).__name__ == "WandbLogger":
-                try:
-                    lg.log_video("eval/rollout", torch.from_numpy(np.stack(images)).permute(0, 3, 1, 2), step=frames,
-                                 fps=fps)
+                try:  # the file, sound and all
+                    lg.log_video("eval/rollout", str(path), step=frames, fps=media.video.fps)
                 except ImportError as exc:  # wandb needs moviepy to encode video
                     log.warning("rollout video not logged to wandb: %s", str(exc).splitlines()[0])
     _log(loggers, {f"eval/{k}": metrics[k] for k in ("f1", "precision", "recall", "stick_hold_ratio",

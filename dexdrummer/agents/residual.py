@@ -90,7 +90,7 @@ def residual_for(env, control: str = "residual", arm_scale: float = 0.1, scratch
                  hand_scale: float = 0.2, arm_costs=None) -> ResidualAction:
     """The ``ResidualAction`` of a stage env (a ``DrumEnv`` or a ``TransformedEnv`` over one):
     plans its arms (``arm_costs``: an ``ArmCosts``) unless ``control`` needs no plan."""
-    from dexdrummer.play import arm_plan_for, servo_commands
+    from dexdrummer.planning.actions import arm_plan_for, servo_commands
 
     base = env.base_env if hasattr(env, "base_env") else env
     task, physics = base.task, base.physics

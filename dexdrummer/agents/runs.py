@@ -106,7 +106,7 @@ def truncate_to(out: Path, frames: int) -> None:
             if step.isdigit() and int(step) <= frames and "," in line:
                 kept.append(line)
         csv.write_text("".join(line + "\n" for line in kept))
-    for pattern in ("eval/step_*.json", "eval/step_*.mp4", "checkpoints/step_*.pt"):
+    for pattern in ("eval/step_*.json", "eval/step_*.mp4", "eval/step_*.wav", "checkpoints/step_*.pt"):
         for path in out.glob(pattern):
             step = path.stem.split("_", 1)[1]
             if step.isdigit() and int(step) > frames:

@@ -20,7 +20,7 @@ def run(overrides: list[str]) -> dict:
     from dexdrummer.envs.torchrl_env import make_env, task_config_from
     from dexdrummer.planning.hands import assign_hands
     from dexdrummer.planning.primitives import kit_surfaces, stick_plan
-    from dexdrummer.play import arm_costs, arm_plan_for
+    from dexdrummer.planning.actions import arm_costs, arm_plan_for
 
     torch.set_num_threads(1)
     result = {}

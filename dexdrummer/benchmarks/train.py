@@ -144,7 +144,7 @@ def run(overrides: list[str]) -> dict:
     from dexdrummer.agents.ppo import PPOLearner
     from dexdrummer.agents.setup import agent_config, cores, make_training_env, reward_config, task_configs
     from dexdrummer.config import compose
-    from dexdrummer.play import arm_costs
+    from dexdrummer.planning.actions import arm_costs
 
     torch.manual_seed(0)
     cfg = compose([*DEFAULTS, *overrides])

@@ -131,7 +131,7 @@ def export_policy(checkpoint, path) -> Path:
     from dexdrummer.agents.checkpoint import load_checkpoint
     from dexdrummer.envs.task import observation_dims
     from dexdrummer.envs.torchrl_env import OBSERVATION_KEYS
-    from dexdrummer.play import arm_costs
+    from dexdrummer.planning.actions import arm_costs
 
     path = Path(path)
     for target in (path, meta_path(path)):

@@ -97,7 +97,7 @@ class DeployStage:
         import mujoco
 
         from dexdrummer.envs.composer_env import make_composer_env
-        from dexdrummer.play import arm_plan_for, servo_commands
+        from dexdrummer.planning.actions import arm_plan_for, servo_commands
 
         self.env = make_composer_env(task_cfg, seed=seed)
         self.env.reset()  # settles the grasp, plans the stick
@@ -385,7 +385,7 @@ def record_clean_episode(policy, meta: Mapping[str, Any], stage: DeployStage, ta
     """The policy's joint targets on a clean twin: no latency, no noise, the simulator's exact
     observations (what ``DrumEnv`` gives the policy in training and evaluation), not paced."""
     from dexdrummer.deploy.robot import SimTwinRobot, TwinSettings
-    from dexdrummer.play import performance_metrics
+    from dexdrummer.performance import performance_metrics
 
     robot = SimTwinRobot(task_cfg, deploy_cfg, TwinSettings(latency_s=0.0, noise_std=0.0, seed=seed, camera=False))
     mapping = ResidualMap(stage, meta["agent"])
@@ -493,12 +493,8 @@ def deploy(own: Mapping[str, str], run_overrides=None, deploy_overrides: Sequenc
     from dexdrummer.deploy.export import export_policy, load_policy
     from dexdrummer.deploy.robot import SimTwinRobot, TwinSettings
     from dexdrummer.deploy.tracker import StickTracker, TrackerConfig
-    from dexdrummer.play import (
-        arm_costs,
-        performance_metrics,
-        run_dir,
-        write_performance,
-    )
+    from dexdrummer.performance import performance_metrics, run_dir, write_performance
+    from dexdrummer.planning.actions import arm_costs
 
     twin_cfg = load_twin_config(deploy_overrides)
     robot_kind = own.get("robot", twin_cfg.get("robot", "sim_twin"))

@@ -22,7 +22,7 @@ Panda, the DG-5F hand and the RealSense:
   sleeps (``TwinCamera``), so the loop's tick holds only the wait for it, if any.
 
 The twin is also the referee: its task detects the hits (``played_score()``) and records what
-``dexdrummer.play.performance_metrics`` scores (``record``), which a real robot cannot do.
+``dexdrummer.performance.performance_metrics`` scores (``record``), which a real robot cannot do.
 """
 
 from __future__ import annotations
@@ -360,10 +360,10 @@ class SimTwinRobot:
         return self.task.played_score()
 
     def performance_record(self) -> dict:
-        """What ``dexdrummer.play.performance_metrics`` scores, as ``perform`` records it."""
+        """What ``dexdrummer.performance.performance_metrics`` scores, as ``perform`` records it."""
         r = self.record
         return {"tip_error": np.array(r["tip_error"]), "energy": np.array(r["energy"]), "held": np.array(r["held"]),
-                "arm_speed_ratio": np.array(r["arm_speed_ratio"]), "frames": [], "reward_terms": {}}
+                "arm_speed_ratio": np.array(r["arm_speed_ratio"]), "reward_terms": {}, "video": None}
 
     @property
     def dropped(self) -> bool:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import logging
 from collections import Counter
+from typing import Any, Callable
 
 import mujoco
 import numpy as np
@@ -35,6 +36,7 @@ from dexdrummer.planning.types import StickPlan
 log = logging.getLogger(__name__)
 
 HAND_NAMES = ("right", "left")
+FRAME_TIME_TOLERANCE_S = 1e-9  # a frame due at t is rendered at the step whose time reaches t, less rounding
 LIGHT_S = 0.15  # how long a piece stays lit after a hit in renders
 START_REACH = (0.57, 0.055, 0.615)  # forward, inward of the arm's base, height (m): above the kit's snare
 START_HEIGHT = 0.12  # the stick tip starts this far above that point
@@ -149,6 +151,11 @@ class SongTask(composer.Task):
         self.plan: StickPlan | None = None
         self.stick_kit_contact = True
         self._kept_variation: tuple[float, float] | None = None  # (friction offset, gain scale)
+        # A video's frames are rendered from inside the control step, at the physics step that
+        # reaches each frame's time (``dexdrummer.performance.video``): ``frame_hook(physics)``
+        # renders one and returns the next frame's time.
+        self.frame_hook: Callable[[Any], float] | None = None
+        self.next_frame_s = float("inf")
 
     # Model ---------------------------------------------------------------------------------------
 
@@ -177,7 +184,7 @@ class SongTask(composer.Task):
         return self._task_observables
 
     def camera_names(self) -> list[str]:
-        return ["front", "overhead", "side", "behind"] + [f"panda_{s}/hand_{s}/closeup" for s in HAND_NAMES[: self.n_hands]]
+        return ["drummer", "front", "overhead", "side", "behind"] + [f"panda_{s}/hand_{s}/closeup" for s in HAND_NAMES[: self.n_hands]]
 
     # Binding (once per compiled physics: composer's bind per step is a known cost) -------------
 
@@ -557,6 +564,8 @@ class SongTask(composer.Task):
         new = self._hits.update(physics.model.ptr, physics.data.ptr)
         if new:
             self._on_hits(physics, new)
+        if physics.data.time + FRAME_TIME_TOLERANCE_S >= self.next_frame_s:
+            self.next_frame_s = self.frame_hook(physics)
 
     def _on_hits(self, physics, new) -> None:
         for hit in new:
@@ -623,6 +632,7 @@ class SongTask(composer.Task):
         found = memoryview(sensordata)[hits.sensor_slice]
         last = len(found) - 1  # one or two sticks
         cmd_prev, cmd_delta = self._cmd_prev, self._cmd_next - self._cmd_prev
+        frame_due = self.next_frame_s - FRAME_TIME_TOLERANCE_S  # infinite without a video
         for k in range(1, n_pd + 1):
             d.ctrl[:] = cmd_prev + (k / n_pd if self.cfg.pd_interpolate else 1.0) * cmd_delta
             # Thumb and index contact and the arms' speed, sampled at every PD update (10 ms):
@@ -637,6 +647,9 @@ class SongTask(composer.Task):
                     new = hits.update(m, d)
                     if new:
                         self._on_hits(physics, new)
+                if d.time >= frame_due:  # after the hits: a frame at a hit shows its piece lit
+                    self.next_frame_s = self.frame_hook(physics)
+                    frame_due = self.next_frame_s - FRAME_TIME_TOLERANCE_S
         if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number:
             raise RuntimeError("the physics diverged (bad accelerations); check the config")
         self._substep = self.cfg.n_substeps

@@ -91,7 +91,7 @@ def test_the_exported_policy_gives_the_actors_actions_on_the_same_observations(c
         task_configs,
         vecnorm_of,
     )
-    from dexdrummer.play import arm_costs
+    from dexdrummer.planning.actions import arm_costs
 
     state = load_checkpoint(checkpoint)
     cfg = OmegaConf.create(state["config"])

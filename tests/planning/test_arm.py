@@ -8,7 +8,7 @@ from dexdrummer.envs.models.panda import DQ_MAX, Q_MAX, Q_MIN
 from dexdrummer.envs.torchrl_env import load_task_config, make_env
 from dexdrummer.planning.arm import ArmCosts, PlannerError, plan_arm
 from dexdrummer.planning.kinematics import flange_pose_function
-from dexdrummer.play import arm_frames
+from dexdrummer.planning.actions import arm_frames
 
 
 @pytest.fixture(scope="module")

@@ -18,8 +18,13 @@ def look_at(eye, target, up=(0.0, 0.0, 1.0)) -> tuple[float, ...]:
     return tuple(float(v) for v in (*right, *np.cross(back, right)))
 
 
+DRUMMER_EYE = (0.3, 0.0, 1.9)
+DRUMMER_TARGET = (0.7, 0.0, 0.74)
+DRUMMER_FOVY = 60
+
+
 class DrumStage(composer.Arena):
-    """Floor, lighting and cameras: ``front``, ``overhead``, ``side``."""
+    """Floor, lighting and cameras: ``front``, ``overhead``, ``side``, ``behind``, ``drummer``."""
 
     def _build(self, name: str = "stage", pedestal_height: float = 0.6, arm_y=(0.0,)):
         super()._build(name=name)
@@ -49,3 +54,11 @@ class DrumStage(composer.Arena):
                          ("side", (0.55, -2.0, 1.3)), ("behind", (-1.1, 0.35, 1.7))):
             up = (1.0, 0.0, 0.0) if cam == "overhead" else (0.0, 0.0, 1.0)
             root.worldbody.add("camera", name=cam, pos=eye, xyaxes=look_at(eye, target, up), fovy=50)
+        # The drummer's view, the videos' default: from a drummer's head, high above the arms'
+        # shoulders and between the two arms, looking down over the hands onto the kit. From
+        # behind the bases (the ``behind`` camera) or lower, the Pandas' forearms hide the hands and
+        # sticks for most of a song; from here both sticks, the hands beside the wrists and all seven
+        # pieces stay in frame (chosen from rendered frames; a test checks both stick tips at every
+        # hit of the demo song).
+        root.worldbody.add("camera", name="drummer", pos=DRUMMER_EYE,
+                           xyaxes=look_at(DRUMMER_EYE, DRUMMER_TARGET), fovy=DRUMMER_FOVY)

@@ -1,0 +1,75 @@
+"""One episode stepped and recorded, and scored against the score."""
+
+from __future__ import annotations
+
+import logging
+import time
+
+import numpy as np
+
+log = logging.getLogger(__name__)
+
+# A performance longer than this gets a warning before anything is built: planning and playing take
+# about its own length on two cores (the arm optimiser ~0.05 of it, the simulation the rest).
+LONG_PERFORMANCE_S = 120.0
+PROGRESS_LOG_FRACTION = 0.1  # long performances also log their progress at every tenth
+
+
+def perform(env, act, video=None, progress: bool = True) -> dict:
+    """One episode with ``act(td, k)`` setting the action of step ``k`` (from 1); returns what
+    was recorded: tip errors, arm energy, held flags, reward terms and, with ``video`` (a
+    ``VideoRecorder``), the video's figures (``record["video"]``, a ``VideoStats``): its frames are
+    rendered from the physics at the video's rate while the episode runs."""
+    from tqdm import tqdm
+
+    base = env.base_env if hasattr(env, "base_env") else env
+    task = base.task
+    td = env.reset()
+    tips, energy, held, speed, terms = [], [], [], [], {}
+    # tqdm draws on a terminal; a long run also logs a line at every tenth (for logs and pipes).
+    every = max(int(task.n_steps * PROGRESS_LOG_FRACTION), 1) if progress and task.n_steps * task.cfg.control_timestep \
+        >= LONG_PERFORMANCE_S else 0
+    stats = None
+    if video is not None:
+        video.start(task, base.physics)
+    t0 = time.perf_counter()
+    try:
+        for k in tqdm(range(1, task.n_steps + 1), desc="playing", unit="step", disable=not progress, leave=False):
+            if every and k % every == 0:
+                spent = time.perf_counter() - t0
+                log.info("played %d of %d steps (%.0f%%) in %.0f s, about %.0f s to go", k, task.n_steps,
+                         100 * k / task.n_steps, spent, spent * (task.n_steps - k) / k)
+            td = env.step(act(td, k))["next"]
+            info = td["info"]
+            tips.append(np.linalg.norm(info["stick_tip_pos"].numpy() - info["stick_tip_ref"].numpy(), axis=-1))
+            energy.append(float(info["arm_qfrc"].norm() + info["arm_qvel"].norm()))
+            held.append(info["stick_grasped"].numpy().copy())
+            speed.append(float(info["arm_speed_ratio"].max()))
+            if "reward_terms" in td.keys():
+                for name, value in td["reward_terms"].items():
+                    terms[name] = terms.get(name, 0.0) + float(value)
+            if td["done"].item():
+                break
+    finally:
+        if video is not None:
+            stats = video.stop()
+    return {"tip_error": np.array(tips), "energy": np.array(energy), "held": np.array(held),
+            "arm_speed_ratio": np.array(speed), "reward_terms": terms, "video": stats}
+
+
+def performance_metrics(task, record: dict) -> tuple[dict, object]:
+    """Scores a recorded performance against the task's score: the metrics and the match."""
+    from dexdrummer.music.metrics import match_hits
+
+    match = match_hits(task.score, task.played_score(), task.cfg.hit_window_s)
+    mean = lambda key: float(record[key].mean()) if len(record[key]) else 0.0  # noqa: E731
+    mean_over = lambda key, limit: float((record[key] > limit).mean()) if len(record[key]) else 0.0  # noqa: E731
+    return {
+        "song": task.score.name, "task": task.cfg.name, "n_hands": task.n_hands, **match.to_dict(),
+        "stick_hold_ratio": mean("held"), "stick_tip_trajectory_error_m": mean("tip_error"),
+        "arm_energy": mean("energy"), "n_matched": len(match.matches),
+        # the arms' peak joint speed over the Panda's velocity limits, and the share of control steps above 1
+        "max_arm_speed_ratio": float(record["arm_speed_ratio"].max()) if len(record["arm_speed_ratio"]) else 0.0,
+        "arm_speed_over_limit": mean_over("arm_speed_ratio", 1.0),
+        "reward_terms_sum": record["reward_terms"],  # each term, unweighted, summed over the performance
+    }, match

@@ -1,0 +1,140 @@
+"""The planner's action functions for a task: the arm plan that carries each settled stick along
+the stick plan, the servo commands that follow it, and the open-loop and finger-stroke action
+functions that ``dexdrummer play`` (and residual control, deployment and the benchmarks) drive
+the stage with; with the planner's settings read from a composed config.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def _pose(pos, mat) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3] = np.asarray(mat).reshape(3, 3)
+    T[:3, 3] = pos
+    return T
+
+
+def arm_frames(task, physics, hand: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For one arm at the episode's start: its base pose, the stick's pose in its flange frame
+    (the settled grasp) and its joint angles."""
+    d = physics.data.ptr
+    arm = task.arms[hand]
+    base_id = physics.bind(arm.mjcf_model.find("body", "link0")).element_id
+    flange = physics.bind(arm.flange).element_id
+    stick = task._stick_body[hand]
+    grasp = np.linalg.inv(_pose(d.site_xpos[flange], d.site_xmat[flange])) @ _pose(d.xpos[stick], d.xmat[stick])
+    return _pose(d.xpos[base_id], d.xmat[base_id]), grasp, d.qpos[task._arm_joint_qadr[hand]].copy()
+
+
+def arm_plan_for(task, physics, costs=None):
+    """The ``ArmPlan`` that carries each settled stick along the task's stick plan (``costs``: an
+    ``ArmCosts``, by default ``conf/planner``'s defaults)."""
+    from dexdrummer.envs.models.drumstick import BUTT_X, TIP_X
+    from dexdrummer.planning.arm import ArmCosts, plan_arm
+    from dexdrummer.planning.types import ArmPlan
+
+    costs = costs or ArmCosts()
+
+    q = []
+    for h in range(task.n_hands):
+        base, grasp, q0 = arm_frames(task, physics, h)
+        q.append(plan_arm(task.plan, h, base, grasp, np.array([TIP_X, 0, 0]), np.array([BUTT_X, 0, 0]), q0,
+                          costs))
+    return ArmPlan(np.stack(q), task.plan.dt)
+
+
+def servo_commands(q: np.ndarray, dt: float, lag_s: float | None = None) -> np.ndarray:
+    """Joint commands ``(..., T, 7)`` under which servos with a first-order lag follow ``q``:
+    ``u = q + lag * dq/dt``. The Panda's servos are overdamped (kv/kp = 0.1 s); without the lead
+    the arm tracks a rounded, smaller, later stroke. (A one-sided difference, which drives a
+    stroke's bottom sample through the head, hit harder but shook the stick in the hand.)"""
+    from dexdrummer.envs.scripted import SERVO_LAG_S
+
+    lag = SERVO_LAG_S if lag_s is None else lag_s
+    return q + lag * np.gradient(q, dt, axis=-2)
+
+
+def open_loop(task, arm_plan):
+    """The action function of the planner alone: the plan's arm commands, the grasp held."""
+    import torch
+
+    commands = servo_commands(arm_plan.q, arm_plan.dt)
+    hold = task.hold_action().reshape(task.n_hands, -1)
+    last = commands.shape[1] - 1
+
+    def act(td, k: int):
+        action = hold.copy()
+        action[:, :7] = task.normalise_arm(commands[:, min(k, last)])
+        td["action"] = torch.as_tensor(action.reshape(-1), dtype=torch.float32)
+        return td
+
+    return act
+
+
+def finger_loop(task, physics, params):
+    """The action function of finger strokes alone (``planner.stroke=fingers``): each arm holds
+    its stick's settled tip ``params.lift`` above the one piece its hand plays, and the fingers
+    strike at the hand's hit times (``planning.finger_stroke``) around the settled grasp."""
+    import torch
+
+    from dexdrummer.config import ConfigError
+    from dexdrummer.envs.scripted import plan_stroke
+    from dexdrummer.planning.finger_stroke import finger_offsets, score_profile
+
+    if task.cfg.grasp_mode != "reactive":
+        raise ConfigError("planner.stroke=fingers needs the reactive grasp (grasp=reactive)")
+    hand_of = np.asarray(task.hands_of_hits.hand_of_hit)
+    hold = task.hold_action().reshape(task.n_hands, -1)
+    dt, n = task.cfg.control_timestep, task.n_steps
+    t = np.arange(1, n + 1) * dt + params.lead_s
+    arm = np.zeros((task.n_hands, 7))
+    fingers = np.repeat(task.settled.hand_targets[:, None], n, axis=1)
+    start = task.settled.qpos[task._arm_joint_qadr]
+    for h in range(task.n_hands):
+        mine = [hit for hit, owner in zip(task.score.hits, hand_of) if owner == h]
+        pieces = sorted({hit.piece for hit in mine})
+        if len(pieces) > 1:
+            raise ConfigError(f"planner.stroke=fingers plays one piece per hand; the {('right', 'left')[h]} hand "
+                              f"has {', '.join(pieces)}")
+        if not pieces:
+            arm[h] = start[h]
+            continue
+        arm[h] = plan_stroke(task, physics, h, pieces[0], lift=params.lift, press=0.0).q_top
+        profile = score_profile(t, np.array([hit.time_s for hit in mine]), params.max_stroke_s)
+        fingers[h] += finger_offsets(profile, params)
+    ramp = max(int(round(0.3 / dt)), 1)  # the lead-in brings the arm over the piece
+
+    def act(td, k: int):
+        action = hold.copy()
+        a = min(k / ramp, 1.0)
+        action[:, :7] = task.normalise_arm(start + a * (arm - start))
+        action[:, 7:] = task.normalise_hand(fingers[:, min(k, n) - 1])
+        td["action"] = torch.as_tensor(action.reshape(-1), dtype=torch.float32)
+        return td
+
+    return act
+
+
+def finger_params(cfg):
+    """``FingerStrokeParams`` from a composed config's ``planner.fingers``."""
+    from dexdrummer.config import ConfigError
+    from dexdrummer.planning.finger_stroke import params_from_config
+
+    try:
+        return params_from_config(cfg.planner.get("fingers"))
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
+
+
+def arm_costs(cfg):
+    """The arm optimiser's ``ArmCosts`` from a composed config's ``planner.arm``."""
+    from omegaconf import OmegaConf
+
+    from dexdrummer.config import typed
+    from dexdrummer.planning.arm import ArmCosts
+
+    if cfg.get("planner") is None or cfg.planner.get("arm") is None:
+        return ArmCosts()
+    return typed(ArmCosts, OmegaConf.to_container(cfg.planner.arm, resolve=True), "planner.arm")
