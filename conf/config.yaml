@@ -30,7 +30,6 @@ audio:                 # played.wav from the played hits (FluidSynth), the sound
   enabled: true
   reference: false     # true: the score's own sound on the right channel, the played hits on the left
   soundfont: null      # a General MIDI .sf2; null: the system's (Debian's timgm6mb-soundfont)
-  gain: 0.6
 progress: true         # a progress bar while a job runs
 grasp: null            # reactive (the policy drives the fingers) or fixed (the settled grasp held)
 control: null          # training: residual, scratch or planner_only (agent.control)

@@ -168,6 +168,8 @@ def test_played_wav_sounds_the_played_hits_on_the_left_and_the_score_on_the_righ
     from dexdrummer.performance.audio import read_wav
 
     samples, rate = read_wav(performed / "played.wav")
+    # The robot strikes softly (MIDI velocities of 10 to 30): each channel is brought to -1 dBFS to be heard.
+    assert np.allclose(np.abs(samples).max(axis=0), 10 ** (-1 / 20), atol=1e-3)
     played = unique_times(read_midi(performed / "played.mid").score.times)
     task_cfg = task_config_from(OmegaConf.load(performed / "config.yaml"))
     score = unique_times(build_score(task_cfg, load_kit_layout(task_cfg.kit).piece_names)[0].times)

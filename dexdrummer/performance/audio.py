@@ -30,6 +30,10 @@ SAMPLE_RATE = 44100
 SOUNDFONTS = ("/usr/share/sounds/sf2/default-GM.sf2", "/usr/share/sounds/sf2/TimGM6mb.sf2",
               "/usr/share/sounds/sf2/FluidR3_GM.sf2", "/usr/share/soundfonts/default.sf2")
 INSTALL_HINT = "`make sysdeps` as root installs fluidsynth and timgm6mb-soundfont"
+SYNTH_GAIN = 0.5  # FluidSynth's master gain: room for a chord of full-velocity hits before clipping
+# Each track's peak is brought here: the planner's strokes land at MIDI velocities of 10 to 30,
+# about -35 dBFS as rendered, too quiet to hear; the dynamics within a track stay as played.
+PEAK_DBFS = -1.0
 
 
 @dataclass(frozen=True)
@@ -39,13 +43,10 @@ class AudioSettings:
     enabled: bool = True
     reference: bool = False  # the score's own sound on the right channel, the played hits on the left
     soundfont: str | None = None  # a General MIDI .sf2; null: the system's (SOUNDFONTS)
-    gain: float = 0.6  # FluidSynth's master gain: loud, with room for a chord of full-velocity hits
 
     def __post_init__(self):
         if self.soundfont is not None and not Path(self.soundfont).is_file():
             raise ConfigError(f"audio.soundfont: no file {self.soundfont}")
-        if not 0 < self.gain <= 10:
-            raise ConfigError(f"audio.gain must be above 0 and at most 10, not {self.gain:g}")
 
     @classmethod
     def from_config(cls, node) -> "AudioSettings":
@@ -72,7 +73,7 @@ def synthesizer(settings: AudioSettings) -> tuple[str, Path] | str:
     return f"no General MIDI soundfont in {', '.join(SOUNDFONTS)} ({INSTALL_HINT}, or audio.soundfont=FILE.sf2)"
 
 
-def render_midi(midi: Path, synth: tuple[str, Path], gain: float) -> np.ndarray:
+def render_midi(midi: Path, synth: tuple[str, Path], gain: float = SYNTH_GAIN) -> np.ndarray:
     """A MIDI file's sound as float samples ``(n, 2)`` in [-1, 1] at ``SAMPLE_RATE``. Reverb and
     chorus off: a dry hit is heard (and found by an onset detector) where it lands."""
     exe, soundfont = synth
@@ -104,6 +105,15 @@ def write_wav(path: Path, samples: np.ndarray, rate: int = SAMPLE_RATE) -> Path:
     return path
 
 
+def normalised(samples: np.ndarray, peak_dbfs: float = PEAK_DBFS) -> tuple[np.ndarray, float]:
+    """``samples`` scaled to a peak of ``peak_dbfs``, and the gain applied (dB); silence as it is."""
+    peak = float(np.abs(samples).max()) if samples.size else 0.0
+    if peak == 0.0:
+        return samples, 0.0
+    gain = 10 ** (peak_dbfs / 20) / peak
+    return samples * gain, float(20 * np.log10(gain))
+
+
 def fit(samples: np.ndarray, n: int) -> np.ndarray:
     """``samples`` cut or padded with silence to ``n`` frames: the sound as long as its video."""
     if len(samples) >= n:
@@ -117,11 +127,12 @@ class AudioStats:
     duration_s: float
     reference: bool
     soundfont: str
+    gain_db: list  # brought to PEAK_DBFS: the played track's gain (and the reference's)
     render_s: float
 
     def to_dict(self) -> dict:
         return {"path": self.path.name, "duration_s": self.duration_s, "reference": self.reference,
-                "soundfont": self.soundfont, "render_s": self.render_s}
+                "soundfont": self.soundfont, "gain_db": self.gain_db, "render_s": self.render_s}
 
 
 def performance_wav(played, reference, path: Path, settings: AudioSettings, duration_s: float) -> AudioStats | None:
@@ -136,9 +147,16 @@ def performance_wav(played, reference, path: Path, settings: AudioSettings, dura
     t0 = time.perf_counter()
     n = int(round(duration_s * SAMPLE_RATE))
     with tempfile.TemporaryDirectory() as tmp:
-        sound = fit(render_midi(save_midi(played, Path(tmp) / "played.mid"), synth, settings.gain), n)
-        if settings.reference:
-            score = fit(render_midi(save_midi(reference, Path(tmp) / "score.mid"), synth, settings.gain), n)
+        sound = fit(render_midi(save_midi(played, Path(tmp) / "played.mid"), synth), n)
+        if settings.reference:  # each in mono, on a channel of its own
+            score = fit(render_midi(save_midi(reference, Path(tmp) / "score.mid"), synth), n)
             sound = np.stack([sound.mean(axis=1), score.mean(axis=1)], axis=1)
+    if settings.reference:
+        (left, left_db), (right, right_db) = normalised(sound[:, 0]), normalised(sound[:, 1])
+        sound, gains = np.stack([left, right], axis=1), [left_db, right_db]
+    else:
+        sound, gain_db = normalised(sound)
+        gains = [gain_db]
     write_wav(path, sound)
-    return AudioStats(path, n / SAMPLE_RATE, settings.reference, synth[1].resolve().name, time.perf_counter() - t0)
+    return AudioStats(path, n / SAMPLE_RATE, settings.reference, synth[1].resolve().name, gains,
+                      time.perf_counter() - t0)
