@@ -1,9 +1,11 @@
 """Training: the run directory, checkpoints that reproduce the policy, resume, evaluation, presets."""
 
 import json
+import shutil
 import subprocess
 import sys
 
+import imageio.v2 as imageio
 import pytest
 import torch
 
@@ -66,9 +68,12 @@ def test_a_checkpoint_reloads_into_the_same_policy(trained):
 @pytest.mark.slow
 def test_eval_writes_what_play_writes(trained, tmp_path):
     out = tmp_path / "eval"
-    assert main(["eval", f"checkpoint={trained}", f"out={out}"]) == 0
-    for name in ("metrics.json", "played.mid", "timeline.png", "video.mp4", "config.yaml"):
+    assert main(["eval", f"checkpoint={trained}", f"out={out}", "video.cameras=drummer,hand_right"]) == 0
+    sound = ("played.wav",) if shutil.which("fluidsynth") else ()
+    for name in ("metrics.json", "played.mid", "timeline.png", "video.mp4", "config.yaml", *sound):
         assert (out / name).is_file() and (out / name).stat().st_size > 0, name
+    video = imageio.get_reader(out / "video.mp4").get_meta_data()  # two views from the physics at 60 fps
+    assert video["size"] == (1280, 480) and video["fps"] == 60 and (video.get("audio_codec") == "aac") == bool(sound)
     m = json.loads((out / "metrics.json").read_text())
     assert m["frames"] == 128 and m["song"] == "exercise_120"
     # The evaluation is deterministic: eval of the checkpoint scores what training's evaluation did.
@@ -140,6 +145,9 @@ def test_wandb_logs_offline_into_the_run_directory(tmp_path, monkeypatch):
     assert len(runs) == 1 and list(runs[0].glob("*.wandb"))
     assert (out / "logs" / "scalars" / "eval" / "f1.csv").is_file()  # the CSVs are written whatever the logger
     assert (out / "eval" / "step_128.mp4").stat().st_size > 0  # the last evaluation leaves its video
+    if shutil.which("fluidsynth"):  # with its sound, as play's and eval's videos
+        assert imageio.get_reader(out / "eval" / "step_128.mp4").get_meta_data()["audio_codec"] == "aac"
+        assert (out / "eval" / "step_128.wav").is_file()
 
 
 def test_the_papers_variants_shape_the_policy_and_its_rewards():

@@ -2,6 +2,7 @@
 
 import csv
 import json
+import shutil
 import subprocess
 import sys
 
@@ -225,6 +226,8 @@ def test_the_closed_loop_plays_a_short_song_on_the_twin_and_scores_it(deployed):
     assert metrics["n_reference"] == metrics["n_played"] == 2 and metrics["f1"] == 1.0
     assert metrics["latency_ms"] == 20 and metrics["noise_std"] == 0.005
     assert len(read_midi(deployed / "played.mid").score) == metrics["n_played"]
+    # Written through dexdrummer.performance as play's outputs are: the sound of the hits too.
+    assert (deployed / "played.wav").is_file() == (shutil.which("fluidsynth") is not None)
     with open(deployed / "timing.csv") as f:
         rows = list(csv.DictReader(f))
     assert len(rows) == metrics["ticks"] == 60  # 0.5 s lead-in, 2 s of song, 0.5 s tail at 20 Hz
