@@ -209,7 +209,7 @@ def _cmd_grasp_check(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
     from dexdrummer.config import ConfigError
-    from dexdrummer.envs.grasp_check import (DEFAULT_FINGER_LIFT, DEFAULT_LIFT, DEFAULT_PRESS, RAMP_S,
+    from dexdrummer.envs.grasp_check import (DEFAULT_LIFT, DEFAULT_PRESS, RAMP_S,
                                              check_finger_strokes, check_grasp)
     from dexdrummer.envs.torchrl_env import load_task_config
 
@@ -226,7 +226,7 @@ def _cmd_grasp_check(args: argparse.Namespace) -> int:
         rates = [_positive(own, "rate_hz", r) for r in own.get("rate_hz", "2,4").split(",")]
         reports = check_finger_strokes(replace(cfg, grasp_mode="reactive"), rates_hz=rates,
                                        duration_s=_positive(own, "duration_s", own.get("duration_s", 20.0)),
-                                       lift=float(own.get("lift", DEFAULT_FINGER_LIFT)), stroke=stroke)
+                                       lift=float(own.get("lift", stroke.lift)), stroke=stroke)
         if args.json:
             print(json.dumps({"finger_strokes": [r.to_dict() for r in reports]}))
             return 0
@@ -287,7 +287,8 @@ def _cmd_grasp_synth(args: argparse.Namespace) -> int:
         raise ConfigError("n_starts, seed and top must be integers") from None
     if n_starts < 1 or top < 1:
         raise ConfigError("n_starts and top must be at least 1")
-    model = grasp_synth.GripModel(timestep=cfg.physics_timestep)
+    model = grasp_synth.GripModel(timestep=cfg.physics_timestep,
+                                  pad_torsion=grasp_trials.DEFAULT_SQUEEZE.get("pad_torsion"))
     print(f"searching from {n_starts} starts (seed {seed}) ...", file=sys.stderr)
     candidates = grasp_synth.synthesise(n_starts=n_starts, seed=seed, model=model)
     stroke = finger_params(compose(hydra))

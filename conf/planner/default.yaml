@@ -25,14 +25,14 @@ arm:
 fingers:                # finger strokes (dexdrummer/planning/finger_stroke.py): the arm still, the stick
                         # seesawing about the thumb-index pinch
   # rad added to each finger's flexion joints at a strike (the downstroke) and at the top (the
-  # upstroke), for conf/grasps/five_finger.yaml: its middle finger presses the butt side down, its
-  # index (tip side of the thumb) and ring (extending) bring it back up. Measured with the arm still
-  # (`grasp-check mode=fingers task.grasp=five_finger`, 20 s): 40 of 40 strikes at 2 Hz, 80 of 80 at
-  # 4 Hz, one hit each, held 1.0. Other grips need their own (the signs depend on where each finger
-  # meets the shaft).
+  # upstroke), for conf/grasps/five_finger.yaml: its middle finger presses the butt side toward
+  # the palm for the downstroke; for the upstroke the index (under the shaft, tip side of the
+  # thumb) lifts, the middle lets go and the ring (on the shaft's side) opens. Measured with the arm
+  # still (`grasp-check mode=fingers task.grasp=five_finger`, 20 s): see the README's grip section.
+  # Other grips need their own (the signs depend on where each finger meets the shaft).
   strike: {thumb: 0.0, index: 0.0, middle: 0.12, ring: 0.0, little: 0.0}
-  top: {thumb: 0.0, index: 0.15, middle: 0.0, ring: -0.2, little: 0.0}
+  top: {thumb: 0.0, index: 0.05, middle: -0.05, ring: -0.2, little: 0.0}
   max_stroke_s: 0.5     # in longer gaps the stick waits at the top
-  lead_s: 0.0           # the press leads the strike by this much (exercise_240 with the stroke above: F1
-                        # 1.0 at 0 and -0.01 s, 0.95 at +0.01 and -0.03, 0.75 at +0.03)
-  lift: 0.02            # with stroke=fingers, the settled grasp's tip this far (m) above the piece
+  lead_s: 0.03          # the press leads the strike by this much, so the fingers are easing off at the
+                        # impact (4 Hz, 20 s: 10 of 80 cycles with two hits at 0, none at 0.02-0.04)
+  lift: 0.025           # with stroke=fingers, the settled grasp's tip this far (m) above the piece

@@ -40,6 +40,11 @@ class GraspSpec:
     flex_kp: float | tuple[float, ...] = 5.0  # N m/rad, one for all fingers or one per finger
     flex_kv: float = 0.01  # s: the flexion servos' damping over stiffness
     flex_force: float = 1.0
+    # m: the hand-stick contacts' torsional friction (``contact.set_grip_contacts``). 0.01 (a
+    # 1 cm patch) holds the two-point pinch of matched.yaml against turning about its axis, but
+    # it also brakes the pivot a finger stroke needs; a fingertip pad's patch on a 14 mm stick
+    # is a few millimetres across.
+    pad_torsion: float = 0.01
     close_s: float = 0.6
     settle_max_s: float = 1.5
     still_speed: float = 0.002
@@ -85,6 +90,8 @@ def load_grasp(name: str = "matched") -> GraspSpec:
                           "DG-5F's rated torque (thumb, index, middle, ring, little)")
     if float(data.get("flex_force", 1.0)) > dg5f.STALL_TORQUE:
         raise ConfigError(f"{path}: flex_force above the DG-5F's stall torque ({dg5f.STALL_TORQUE} N m)")
+    if not 0.0 <= float(data.get("pad_torsion", 0.0)) <= 0.05:
+        raise ConfigError(f"{path}: pad_torsion is a length in metres, within [0, 0.05]")
     kp = data.get("flex_kp", 5.0)
     if isinstance(kp, list) and len(kp) != 5:
         raise ConfigError(f"{path}: flex_kp must be one stiffness or five (thumb, index, middle, ring, little)")

@@ -126,11 +126,8 @@ class FingerStrokeReport:
         return asdict(self)
 
 
-DEFAULT_FINGER_LIFT = 0.02  # m: the settled grasp's tip above the head; the press brings it down
-
-
 def check_finger_strokes(cfg: TaskConfig, rates_hz=(2.0, 4.0), duration_s: float = 20.0,
-                         lift: float = DEFAULT_FINGER_LIFT, stroke=None, hand: int = 0,
+                         lift: float | None = None, stroke=None, hand: int = 0,
                          seed: int = 0, record=None) -> list[FingerStrokeReport]:
     """Finger strokes with the arm still: hand ``hand``'s arm holds the stick's settled tip ``lift``
     above the piece nearest its start; its fingers strike at each rate for ``duration_s``
@@ -142,6 +139,7 @@ def check_finger_strokes(cfg: TaskConfig, rates_hz=(2.0, 4.0), duration_s: float
     if cfg.grasp_mode != "reactive":
         raise ValueError("finger strokes need task.grasp_mode=reactive (the fixed grasp has no finger actions)")
     stroke = stroke or FingerStrokeParams()
+    lift = stroke.lift if lift is None else lift  # the settled grasp's tip above the head
     reports = []
     run = replace(cfg, terminate_on_drop=False, lead_in_s=0.0, tail_s=0.0)
     run = replace(run, tail_s=max(duration_s + RAMP_S + 0.1 - _song_length(run), 0.0))

@@ -86,7 +86,7 @@ class GripModel:
 
     WRIST_KP, WRIST_KV = 200.0, 4.0
 
-    def __init__(self, timestep: float = contact.PHYSICS_OPTIONS["timestep"]):
+    def __init__(self, timestep: float = contact.PHYSICS_OPTIONS["timestep"], pad_torsion: float | None = None):
         root = mjcf.RootElement(model="grip_synthesis")
         root.option.set_attributes(**{**contact.PHYSICS_OPTIONS, "timestep": timestep})
         root.option.gravity = (9.81, 0.0, 0.0)  # palm down: the palm normal (+x) points at the floor
@@ -101,9 +101,8 @@ class GripModel:
         root.attach(self.stick.mjcf_model).add("freejoint")
         self._weld = root.equality.add("weld", name="hold", body1=self.hand.palm, body2=self.stick.body,
                                        solref=(0.002, 1.0), active=False)
-        for g in [*self.hand.mjcf_model.find_all("geom"), *self.stick.mjcf_model.find_all("geom")]:
-            if g.solref is not None and tuple(g.solref) == contact.GRIP["solref"]:
-                g.solref = contact.grip_solref(timestep)
+        contact.set_grip_contacts([*self.hand.mjcf_model.find_all("geom"), *self.stick.mjcf_model.find_all("geom")],
+                                  timestep, pad_torsion)
         self.physics = mjcf.Physics.from_mjcf_model(root)
         p = self.physics
         m = p.model

@@ -151,11 +151,17 @@ def run_trials(model: GripModel, candidate: Candidate, squeeze: dict | None = No
                        finger_contact_fraction=fraction)
 
 
-# The squeeze of a synthesised grip: the GraspSpec's set torques (0.3 N m on thumb and index), soft
-# servos on the pinch (5 N m/rad, so it stays near its torque as the stick turns) and stiff ones on
-# the back fingers (40 N m/rad), which drive the finger strokes: with 5 they followed a 2 Hz stroke
-# too slowly to lift the tip off the head (tip 5-24 mm peak to peak, no hits).
-DEFAULT_SQUEEZE = dict(squeeze="torque", flex_kp=(5.0, 5.0, 40.0, 40.0, 40.0))
+# The squeeze of a synthesised grip: the GraspSpec's set torques (0.3 N m on thumb and index), servos
+# of 20 N m/rad on the pinch and stiff ones on the back fingers (40 N m/rad), which drive the finger
+# strokes: with 5 they followed a 2 Hz stroke too slowly to lift the tip off the head (tip 5-24 mm
+# peak to peak, no hits). Pads of 2 mm torsional friction (a fingertip's contact patch on the
+# shaft), not the 1 cm that holds the two-point pinch of matched.yaml: that much brakes the pivot,
+# and the fingers then drag the stick instead of turning it (measured on five_finger.yaml with
+# `grasp-check mode=fingers`: at 0.01 the 2 Hz stroke moved the tip 35 mm and the fulcrum 19 mm
+# over 20 s; at 0.002 the same stroke 25 mm and 4.4 mm, and the stroke of
+# conf/planner/default.yaml 55 mm and 5 mm). A pinch of 5 N m/rad let the stick sink into the palm
+# (drift 6-18 mm at 4 Hz); 40 turned it less (tip 24 vs 26 mm at 2 Hz).
+DEFAULT_SQUEEZE = dict(squeeze="torque", flex_kp=(20.0, 20.0, 40.0, 40.0, 40.0), pad_torsion=0.002)
 
 
 def rank(candidates: list[Candidate], model: GripModel, squeeze: dict | None = None, top: int = 8,
@@ -192,10 +198,11 @@ def grasp_yaml(candidate: Candidate, trial: TrialResult, squeeze: dict, note: st
         lines.append(f"squeeze_torque: [{', '.join(f'{t:g}' for t in spec.squeeze_torque)}]   # N m per flexion joint: "
                      "thumb, index, middle, ring, little")
         kp = np.broadcast_to(np.asarray(spec.flex_kp, float), (5,))
-        lines.append(f"flex_kp: [{', '.join(f'{k:g}' for k in kp)}]   # N m/rad per finger: soft on the pinch, so its squeeze "
-                     "stays near its torque as the stick pivots")
+        lines.append(f"flex_kp: [{', '.join(f'{k:g}' for k in kp)}]   # N m/rad per finger: the pinch softer than the back "
+                     "fingers, which drive the finger strokes")
         lines.append(f"flex_kv: {spec.flex_kv:g}")
         lines.append(f"flex_force: {spec.flex_force:g}        # N m, the flexion servos' limit (stall 2.0)")
     else:
         lines.append(f"squeeze_rad: {spec.squeeze_rad:g}")
+    lines.append(f"pad_torsion: {spec.pad_torsion:g}   # m, the pads' torsional friction (GraspSpec.pad_torsion)")
     return "\n".join(lines) + "\n"

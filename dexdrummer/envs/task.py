@@ -116,9 +116,8 @@ class SongTask(composer.Task):
             self._arena.add_free_entity(stick)
             weld = self._arena.mjcf_model.equality.add(
                 "weld", name=f"hold_{side}", body1=hand.palm, body2=stick.body, solref=(0.002, 1.0), active=False)
-            for geom in [*hand.mjcf_model.find_all("geom"), *stick.mjcf_model.find_all("geom")]:
-                if geom.solref is not None and tuple(geom.solref) == contact.GRIP["solref"]:
-                    geom.solref = contact.grip_solref(cfg.physics_timestep)
+            contact.set_grip_contacts([*hand.mjcf_model.find_all("geom"), *stick.mjcf_model.find_all("geom")],
+                                      cfg.physics_timestep, spec.pad_torsion)
             self.arms.append(arm)
             self.hands.append(hand)
             self.sticks.append(stick)

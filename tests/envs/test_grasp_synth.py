@@ -61,16 +61,17 @@ def test_the_grip_settles_on_the_stage_with_the_back_fingers_on_the_stick(uniman
     assert task.finger_contacts(env.physics)[0].tolist()[:4] == [True] * 4
     assert task.settled.settle_move_m[0] < 0.005
     # The squeeze is a torque, not a servo error of milliradians: at rest no flexion servo pulls
-    # the fingers open or presses harder than its set torque allows, and the fulcrum's thumb and
-    # index flexions press with most of theirs (the stick re-seats after the re-reference, so the
-    # back fingers share the load unevenly).
+    # the fingers open or presses much harder than its set torque (the index's knuckle carries the
+    # stick's weight on top of its squeeze: 0.41 of 0.3 N m), and the fulcrum's thumb and index
+    # flexions press with most of theirs (the stick re-seats after the re-reference, so the back
+    # fingers share the load unevenly).
     import mujoco
 
     mujoco.mj_forward(env.physics.model.ptr, env.physics.data.ptr)
     force = env.physics.data.actuator_force[task._hand_act[0]]
     want = grasp_lib.squeeze_torques(task.grasp_spec)
     flex = grasp_lib.FLEX_MASK
-    assert np.all(force[flex] > -0.05) and np.all(force[flex] < want[flex] + 0.1)
+    assert np.all(force[flex] > -0.05) and np.all(force[flex] < want[flex] + 0.15)
     fulcrum = [grasp_lib.dg5f.JOINT_NAMES.index(n) for n in ("1_3", "1_4", "2_2", "2_3")]
     assert force[fulcrum].mean() > 0.6 * want[fulcrum].mean()
 

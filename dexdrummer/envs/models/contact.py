@@ -21,7 +21,10 @@ STICK_NO_KIT = dict(contype=STICK_BIT, conaffinity=HAND_BIT)
 KIT_NO_STICK = dict(contype=KIT_BIT, conaffinity=ARM_BIT)
 
 # Hand-stick contacts (grasp_probe.md, round two): torsional and rolling friction against the
-# stick rolling out of the grip, stiff pads so it does not sink in.
+# stick rolling out of the grip, stiff pads so it does not sink in. The torsional coefficient
+# (a length: the largest torque about the contact normal per newton) belongs to the grip, since
+# it is the pad's contact patch and it decides whether the stick can pivot in the fulcrum:
+# ``GraspSpec.pad_torsion`` replaces it on the stage (``set_grip_contacts``).
 GRIP = dict(condim=6, friction=(1.0, 0.01, 0.005), solref=(0.002, 1.0), solimp=(0.99, 0.999, 0.001, 0.5, 2))
 
 
@@ -30,6 +33,19 @@ def grip_solref(timestep: float) -> tuple[float, float]:
     the time constant to twice the step). Stiffer pads creep less: a 0.5 ms step with 1 ms pads
     took grasp-check's drift over 20 s from 16.9 to 5.8 mm (DEVELOPERS.md)."""
     return (2.0 * timestep, GRIP["solref"][1])
+
+
+def set_grip_contacts(geoms, timestep: float, torsion: float | None = None) -> None:
+    """Gives the hand-stick geoms among ``geoms`` (MJCF elements, those built with ``GRIP``) the
+    stiffest pads for ``timestep`` and, when given, the grip's torsional friction (m). MuJoCo
+    takes the larger coefficient of the two geoms, so both the hand's and the stick's are set."""
+    for geom in geoms:
+        if geom.solref is None or tuple(geom.solref) != GRIP["solref"]:
+            continue
+        geom.solref = grip_solref(timestep)
+        if torsion is not None:
+            slide, _, rolling = geom.friction
+            geom.friction = (slide, torsion, rolling)
 
 
 # Drum heads (robot_specs.md section 4): about 4 ms of contact and a restitution near 0.6.
