@@ -516,7 +516,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
 
     p = add("eval", _cmd_eval, "evaluate a trained policy as `play` does (checkpoint=PATH [song=...] "
-                                     "[video.KEY=VALUE] [audio.KEY=VALUE] [out=DIR])")
+                               "[video.KEY=VALUE] [audio.KEY=VALUE] [out=DIR])")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
 
     p = add("deploy", _cmd_deploy, "run a trained policy at 20 Hz on a robot and score it (checkpoint=PATH "
