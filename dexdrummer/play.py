@@ -58,7 +58,7 @@ def play(cfg) -> dict:
     env.reset()
     task = env.base_env.task
     if media.video.enabled:
-        media.video.camera_names(task)  # an unknown camera fails before the plan
+        media.video.check(task, env.base_env.physics)  # an unknown camera fails before the plan
     out = run_dir(cfg.get("out"), "play")
     (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
     log.info("planning %s: %d hits over %.1f s, %d hands", task.score.name, len(task.score), task.episode_s,

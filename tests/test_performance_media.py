@@ -202,6 +202,7 @@ def test_without_fluidsynth_one_line_says_so_and_the_video_is_silent(tmp_path, m
     ("video.quality=ultra", "video.quality must be fast or full"),
     ("audio.soundfont=/no/such.sf2", "audio.soundfont: no file /no/such.sf2"),
     ("video.cameras=drummer,nope", "video.cameras: unknown camera nope"),
+    ("video.width=1600", "at most 1280 x 960"),
 ])
 def test_a_bad_video_or_audio_setting_is_one_line_and_writes_nothing(capsys, tmp_path, override, needle):
     out = tmp_path / "out"

@@ -115,7 +115,7 @@ def run_eval(cfg, overrides_cfg=None) -> dict:
         raise ConfigError(f"the checkpoint's policy does not fit this task ({str(exc).splitlines()[0]})") from None
     vecnorm_of(env).load_state_dict(state["vecnorm"])
     if media.video.enabled:
-        media.video.camera_names(env.base_env.task)  # an unknown camera fails before anything is written
+        media.video.check(env.base_env.task, env.base_env.physics)  # a bad camera fails before anything is written
     out = run_dir(cfg.get("out"), "eval")
     (out / "config.yaml").write_text(OmegaConf.to_yaml(run_cfg, resolve=True))
     metrics, record, match = episode(env, actor, video=media.recorder(Path(out) / "video.mp4"))

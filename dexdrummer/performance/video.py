@@ -62,8 +62,9 @@ class VideoSettings:
             data["cameras"] = [c.strip() for c in data["cameras"].split(",") if c.strip()]
         return typed(cls, data, "video")
 
-    def camera_names(self, task) -> list[str]:
-        """The model's names of the views, in tile order; an unknown one is a ``ConfigError``."""
+    def check(self, task, physics) -> list[str]:
+        """The model's names of the views, in tile order; an unknown camera, or a view larger than
+        the stage's offscreen buffer, is a ``ConfigError`` (a job checks before it plans)."""
         names = [CAMERA_ALIASES.get(c, c) for c in self.cameras]
         known = task.camera_names()
         unknown = [c for c, n in zip(self.cameras, names) if n not in known]
@@ -71,6 +72,10 @@ class VideoSettings:
             aliases = [a for a, n in CAMERA_ALIASES.items() if n in known]
             raise ConfigError(f"video.cameras: unknown camera {', '.join(unknown)} (cameras: "
                               f"{', '.join([*known, *aliases])})")
+        vis = physics.model.ptr.vis.global_
+        if self.width > vis.offwidth or self.height > vis.offheight:
+            raise ConfigError(f"video.width x video.height is at most {vis.offwidth} x {vis.offheight} (the "
+                              f"stage's offscreen buffer), not {self.width} x {self.height}")
         return names
 
 
@@ -131,12 +136,8 @@ class VideoRecorder:
         import mujoco
 
         s = self.settings
-        self._cameras = self.settings.camera_names(task)
+        self._cameras = s.check(task, physics)
         model = physics.model.ptr
-        vis = model.vis.global_
-        if s.width > vis.offwidth or s.height > vis.offheight:
-            raise ConfigError(f"video.width x video.height is at most {vis.offwidth} x {vis.offheight} (the "
-                              f"stage's offscreen buffer), not {s.width} x {s.height}")
         # A renderer of its own: its multisampling is fixed when its context is made, and the
         # stage's other renders (the tracker's camera, figures) keep the model's settings.
         samples = model.vis.quality.offsamples
