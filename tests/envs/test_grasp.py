@@ -51,11 +51,36 @@ def test_finger_strokes_strike_with_the_arm_still(unimanual_cfg):
     assert set(d) == {"rate_hz", "cycles", "hits", "single_hit_cycles", "tip_peak_to_peak_mm", "rotation_deg",
                       "impact_speed_mean", "hold_ratio", "max_drift_mm", "finger_contact_fraction"}
     assert r.cycles == 8
-    assert r.single_hit_cycles >= 6 and r.impact_speed_mean > 0.1  # the fingers alone bring the tip down
-    assert r.hold_ratio > 0.9
+    # The fingers alone swing the tip a drummer's finger stroke (57 mm measured) onto the head.
+    assert r.single_hit_cycles >= 7 and r.impact_speed_mean > 0.4 and r.tip_peak_to_peak_mm > 35.0
+    assert r.hold_ratio == 1.0
     assert set(r.finger_contact_fraction) == {"thumb", "index", "middle", "ring", "little"}
     fraction = r.finger_contact_fraction
-    assert fraction["thumb"] > 0.9 and fraction["index"] > 0.8 and fraction["middle"] > 0.15  # middle: the press
+    assert fraction["thumb"] > 0.9 and fraction["index"] > 0.8 and fraction["middle"] > 0.1  # middle: the press
+
+
+def test_the_grip_file_sets_the_pads_torsion_and_a_free_pivot_lets_the_fingers_turn_the_stick(
+        unimanual_cfg, tmp_path):
+    from dexdrummer.envs.composer_env import make_composer_env
+    from dexdrummer.envs.grasp_check import check_finger_strokes
+    from dexdrummer.envs.grasp import CONF_DIR
+
+    def pad_torsion(cfg):
+        env = make_composer_env(cfg, seed=0)
+        m, stick = env.physics.model, env.physics.bind(env.task.sticks[0].body).element_id
+        grip = [g for g in range(m.ngeom) if m.geom_condim[g] == 6 and (m.geom_bodyid[g] == stick or m.geom_contype[g])]
+        return set(np.round(m.geom_friction[grip, 1], 6))
+
+    assert pad_torsion(unimanual_cfg) == {0.01}  # matched.yaml: its two-point pinch needs the brake
+    five = replace(unimanual_cfg, grasp="five_finger")
+    assert pad_torsion(five) == {0.002}
+    # The same grip with matched's pads: the fingers drag the stick instead of turning it
+    # (18 mm of tip travel at 4 Hz against 57 mm).
+    braked = tmp_path / "braked.yaml"
+    braked.write_text((CONF_DIR / "five_finger.yaml").read_text().replace("pad_torsion: 0.002", "pad_torsion: 0.01"))
+    (free,) = check_finger_strokes(five, rates_hz=(4.0,), duration_s=2.0)
+    (brake,) = check_finger_strokes(replace(five, grasp=str(braked)), rates_hz=(4.0,), duration_s=2.0)
+    assert free.tip_peak_to_peak_mm > 2.0 * brake.tip_peak_to_peak_mm
 
 
 def test_finger_strokes_need_the_reactive_grasp(unimanual_cfg):

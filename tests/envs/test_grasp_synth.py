@@ -93,3 +93,11 @@ def test_a_squeeze_beyond_the_rated_torque_is_a_config_error(tmp_path):
     bad.write_text(text.replace("squeeze_torque: [0.3, 0.3,", "squeeze_torque: [0.9, 0.3,"))
     with pytest.raises(ConfigError, match="rated"):
         grasp_lib.load_grasp(str(bad))
+
+
+def test_a_pad_torsion_that_is_not_a_patch_size_is_a_config_error(tmp_path):
+    text = (grasp_lib.CONF_DIR / "five_finger.yaml").read_text()
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text.replace("pad_torsion: 0.002", "pad_torsion: 2"))  # millimetres, not metres
+    with pytest.raises(ConfigError, match="pad_torsion"):
+        grasp_lib.load_grasp(str(bad))
