@@ -3,7 +3,9 @@
 # config with `+deploy=tracker`; override keys as `deploy.min_pixels=50`.
 camera:
   name: tracker           # in the twin, added to the stage at run time (dexdrummer.deploy.camera.make_twin_env)
-  pos: [0.80, -0.95, 1.25]    # world (= robot) frame, metres: in front of and to the right of the arm
+  pos: [0.30, -1.00, 1.40]    # world (= robot) frame, metres: to the right of the arm and above the hand,
+                              # where the five-finger grip leaves the painted butt in view (from the old
+                              # [0.80, -0.95, 1.25], in front, the thumb hid all but 13 of its pixels)
   target: [0.30, -0.20, 0.82] # where it looks: between the hand's start and the drum pad
   fovy_deg: 42.5          # a D435 colour stream at 640x480 (fy about 615 px)
 width: 640

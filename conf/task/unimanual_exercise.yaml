@@ -16,11 +16,12 @@ pd_hz: 100                 # the joint PD's command rate: the 20 Hz command is i
 pd_interpolate: true
 physics_timestep: 0.001    # 1 ms: what the grasp needs (shared/reference/grasp_probe.md)
 hit_window_s: 0.05
-strike_press: 0.04         # the plan drives the stick bead this far below a drum head at a strike ...
-cymbal_strike_press: 0.035 # ... and below a cymbal (deeper shook the stick loose on the ride) ...
+strike_press: 0.02         # the plan drives the stick bead this far below a drum head at a strike ...
+cymbal_strike_press: 0.02  # ... and below a cymbal (deeper shook the stick loose on the ride) ...
 piece_strike_press: {}     # ... and per piece, over both
+                           # (these for five_finger, measured with play-all; matched.yaml played best with 0.04 and 0.035)
 debounce_s: 0.03
-grasp: matched
+grasp: five_finger         # conf/grasps/: five_finger (five fingers on the stick, finger strokes) or matched (the two-point pinch before it)
 grasp_mode: reactive       # reactive: the policy drives the fingers; fixed: frozen at the grasp
 stick_friction: 1.0
 terminate_on_drop: true

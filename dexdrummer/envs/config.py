@@ -43,11 +43,11 @@ class TaskConfig:
     pd_interpolate: bool = True
     physics_timestep: float = 0.001
     hit_window_s: float = 0.05
-    strike_press: float = 0.04  # the plan drives the bead this far below a drum head at a strike ...
-    cymbal_strike_press: float | None = 0.035  # ... and below a cymbal (None: strike_press)
+    strike_press: float = 0.03  # the plan drives the bead this far below a drum head at a strike ...
+    cymbal_strike_press: float | None = 0.025  # ... and below a cymbal (None: strike_press)
     piece_strike_press: Mapping[str, float] = field(default_factory=dict)  # per piece, over both
     debounce_s: float = 0.03
-    grasp: str = "matched"
+    grasp: str = "five_finger"
     grasp_mode: str = "reactive"  # or "fixed": finger targets frozen at the settled grasp
     stick_friction: float = 1.0
     terminate_on_drop: bool = True

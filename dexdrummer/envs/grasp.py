@@ -67,7 +67,7 @@ class GraspSpec:
         return np.stack([x, np.cross(z, x), z], axis=1)
 
 
-def load_grasp(name: str = "matched") -> GraspSpec:
+def load_grasp(name: str = "five_finger") -> GraspSpec:
     import yaml
 
     from dexdrummer.config import ConfigError

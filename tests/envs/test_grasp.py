@@ -30,9 +30,11 @@ def test_reactive_hand_holding_its_targets_equals_the_fixed_grasp(unimanual_cfg)
 @pytest.mark.slow
 def test_a_finer_physics_step_stiffens_the_pads_and_the_stick_creeps_less(unimanual_cfg):
     """The hand-stick contacts take the stiffest time constant the step allows (twice the step):
-    at 0.5 ms the stick creeps along the pinch a third as fast as at 1 ms."""
+    at 0.5 ms the stick creeps along matched.yaml's pinch a third as fast as at 1 ms (on
+    five_finger.yaml, whose drift is mostly slip while the pads unload, two thirds)."""
     from dexdrummer.envs.composer_env import make_composer_env
 
+    unimanual_cfg = replace(unimanual_cfg, grasp="matched")
     fine = replace(unimanual_cfg, physics_timestep=0.0005)
     env = make_composer_env(fine, seed=0)
     m = env.physics.model
@@ -71,7 +73,7 @@ def test_the_grip_file_sets_the_pads_torsion_and_a_free_pivot_lets_the_fingers_t
         grip = [g for g in range(m.ngeom) if m.geom_condim[g] == 6 and (m.geom_bodyid[g] == stick or m.geom_contype[g])]
         return set(np.round(m.geom_friction[grip, 1], 6))
 
-    assert pad_torsion(unimanual_cfg) == {0.01}  # matched.yaml: its two-point pinch needs the brake
+    assert pad_torsion(replace(unimanual_cfg, grasp="matched")) == {0.01}  # its two-point pinch needs the brake
     five = replace(unimanual_cfg, grasp="five_finger")
     assert pad_torsion(five) == {0.002}
     # The same grip with matched's pads: the fingers drag the stick instead of turning it

@@ -118,7 +118,8 @@ def test_arm_speed_ratio_is_the_peak_joint_speed_over_the_panda_limit():
     td["action"] = hold
     td = env.step(td)["next"]
     assert td["info", "arm_speed_ratio"].shape == (1,) and td["info", "arm_speed_ratio"].item() < 0.05
-    # The wrist joint's target jumps by about a radian: within the step it turns faster than at its end.
+    # The wrist joint's target jumps by about a radian: the ratio is the step's peak, at least the
+    # speed at its end (to float32's rounding: the info entries are float32).
     lo, hi = env.task._arm_range[0, 6]
     jump = hold.clone()
     jump[6] = hold[6] - 2.0 / (hi - lo)
@@ -126,4 +127,4 @@ def test_arm_speed_ratio_is_the_peak_joint_speed_over_the_panda_limit():
     td = env.step(td)["next"]
     peak = td["info", "arm_speed_ratio"].item()
     at_end = abs(td["info", "arm_qvel"][0, 6].item()) / DQ_MAX[6]
-    assert peak >= at_end and peak > 0.2
+    assert peak >= at_end * (1 - 1e-6) and peak > 0.2
