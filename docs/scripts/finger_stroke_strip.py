@@ -1,0 +1,49 @@
+"""Renders docs/finger_stroke_strip.png: one 2 Hz finger stroke of the default grip, the arm still.
+
+    MUJOCO_GL=egl .venv/bin/python docs/scripts/finger_stroke_strip.py
+
+Frames every 0.1 s from 1.0 s into the strokes (the first cycles set the stroke in), seen from the
+side of the stick's swing; the snare lights at the hit.
+"""
+
+from dataclasses import replace
+from pathlib import Path
+
+import imageio.v3 as iio
+import mujoco
+import numpy as np
+
+from dexdrummer.envs.grasp_check import RAMP_S, check_finger_strokes
+from dexdrummer.envs.torchrl_env import load_task_config
+
+OUT = Path(__file__).resolve().parents[1] / "finger_stroke_strip.png"
+
+
+def main() -> None:
+    cfg = replace(load_task_config(["task=unimanual_exercise"]), grasp_mode="reactive")
+    first = int(round(RAMP_S / cfg.control_timestep)) + 20
+    wanted = range(first, first + 11, 2)
+    frames, renderer = [], []
+
+    def record(rate, k, env):
+        if k not in wanted:
+            return
+        physics, task = env.physics, env.task
+        if not renderer:
+            renderer.append(mujoco.Renderer(physics.model.ptr, 360, 480))
+        tip = physics.data.site_xpos[task._tip_site[0]]
+        fulcrum = physics.data.site_xpos[task._fulcrum_site[0]]
+        cam = mujoco.MjvCamera()
+        cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+        cam.lookat[:] = 0.5 * (tip + fulcrum) - [0.0, 0.0, 0.03]
+        cam.distance, cam.azimuth, cam.elevation = 0.6, 90.0, -10.0
+        renderer[0].update_scene(physics.data.ptr, cam)
+        frames.append(renderer[0].render().copy())
+
+    check_finger_strokes(cfg, rates_hz=(2.0,), duration_s=3.0, record=record)
+    iio.imwrite(OUT, np.concatenate(frames, axis=1))
+    print(f"wrote {OUT} ({len(frames)} frames)")
+
+
+if __name__ == "__main__":
+    main()
