@@ -18,7 +18,7 @@ physics_timestep: 0.001    # 1 ms: what the grasp needs (shared/reference/grasp_
 hit_window_s: 0.05
 strike_press: 0.03         # the plan drives the stick bead this far below a drum head at a strike ...
 cymbal_strike_press: 0.025 # ... and below a cymbal (deeper shook the stick loose on the ride) ...
-piece_strike_press: {}     # ... and per piece, over both
+piece_strike_press: null   # ... and per piece, over both (a table: task.piece_strike_press={snare:0.03})
                            # (these for five_finger, measured with play-all; matched.yaml played best with 0.04 and 0.035)
 debounce_s: 0.03
 grasp: five_finger         # conf/grasps/: five_finger (five fingers on the stick, finger strokes) or matched (the two-point pinch before it)

@@ -95,6 +95,10 @@ class TaskConfig:
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> "TaskConfig":
         data = dict(data)
+        # null in the task files that have no table: hydra then takes a whole one from the command
+        # line (task.piece_strike_press={snare:0.03}), where it refuses keys new to an empty one.
+        if data.get("piece_strike_press", {}) is None:
+            data["piece_strike_press"] = {}
         if isinstance(data.get("primitives"), Mapping):
             # The primitives come from conf/planner, so their errors name planner.primitives.
             data["primitives"] = typed(PrimitiveParams, data["primitives"], "planner.primitives")

@@ -27,6 +27,13 @@ def test_lookahead_override_changes_the_plan_observation(capsys):
     assert info["observation"]["plan_stick_tail"] == [18] and info["observation_dim"] == 143 - 2 * 12
 
 
+@pytest.mark.parametrize("task", ["bimanual_song", "unimanual_exercise", "unimanual_two_drum"])
+def test_a_table_of_strike_depths_per_piece_can_be_given_on_every_task(task):
+    cfg = load_task_config(["task.piece_strike_press={snare:0.025}"], name=task)
+    assert dict(cfg.piece_strike_press)["snare"] == 0.025
+    assert task == "bimanual_song" or dict(load_task_config(name=task).piece_strike_press) == {}
+
+
 def test_fixed_grasp_removes_the_hand_actions(capsys):
     assert main(["env-info", "task=bimanual_song", "task.grasp_mode=fixed", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["action_dim"] == 14
