@@ -387,13 +387,28 @@ def _cmd_deploy(args: argparse.Namespace) -> int:
 
 def _cmd_export_policy(args: argparse.Namespace) -> int:
     from dexdrummer.config import ConfigError
-    from dexdrummer.deploy.export import export_policy, load_policy, meta_path
 
-    own, rest = _split_own(args.overrides, ("checkpoint", "out"))
+    own, rest = _split_own(args.overrides, ("checkpoint", "out", "format"))
     if rest:
-        raise ConfigError(f"export-policy takes checkpoint= and out= only, not {rest[0]!r}")
+        raise ConfigError(f"export-policy takes checkpoint=, out= and format= only, not {rest[0]!r}")
     if not own.get("checkpoint") or not own.get("out"):
         raise ConfigError("export-policy needs checkpoint=PATH and out=FILE.pt")
+    kind = own.get("format", "torchscript")
+    if kind == "checkpoint":
+        from dexdrummer.agents.checkpoint import checkpoint_file, load_checkpoint, save_policy
+
+        source = checkpoint_file(own["checkpoint"], prefer="best")  # a run directory: its best evaluation's
+        state = load_checkpoint(source)
+        path = save_policy(state, own["out"], source=str(source))
+        evaluation = state.get("evaluation")
+        scored = f", evaluation F1 {evaluation['f1']:.3f}" if evaluation else ""
+        print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB: the policy of {source}, {state['frames']} frames"
+              f"{scored}; dexdrummer eval checkpoint={path} plays it)")
+        return 0
+    if kind != "torchscript":
+        raise ConfigError(f"format must be torchscript or checkpoint, not {kind!r}")
+    from dexdrummer.deploy.export import export_policy, load_policy, meta_path
+
     path = export_policy(own["checkpoint"], own["out"])
     _, meta = load_policy(path)  # what a deployment will load
     print(f"wrote {path} and {meta_path(path).name} (observation {meta['obs_dim']}, action {meta['action_dim']}, "
@@ -506,7 +521,8 @@ def build_parser() -> argparse.ArgumentParser:
                                  "[logger=csv|wandb|tensorboard] [resume=DIR] [out=DIR])")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
 
-    p = add("eval", _cmd_eval, "evaluate a trained policy as `play` does (checkpoint=PATH [song=...] [out=DIR])")
+    p = add("eval", _cmd_eval, "evaluate a trained policy as `play` does (checkpoint=RUN_DIR (its best.pt), "
+                               "a .pt checkpoint or policy file [song=...] [out=DIR])")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
 
     p = add("deploy", _cmd_deploy, "run a trained policy at 20 Hz on a robot and score it (checkpoint=PATH "
@@ -514,8 +530,10 @@ def build_parser() -> argparse.ArgumentParser:
                                    "[deploy.KEY=VALUE] [out=DIR])")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
 
-    p = add("export-policy", _cmd_export_policy, "write a checkpoint's policy as TorchScript and JSON "
-                                                 "(checkpoint=PATH out=FILE.pt)")
+    p = add("export-policy", _cmd_export_policy, "write a checkpoint's policy (a run directory: its best "
+                                                 "evaluation's) as TorchScript and JSON for deploying, or with "
+                                                 "format=checkpoint as a small file that eval plays "
+                                                 "(checkpoint=PATH out=FILE.pt [format=torchscript|checkpoint])")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
 
     p = add("sweep", _cmd_sweep, "run a grid of training runs from sweeps/NAME.yaml through hydra's launchers "

@@ -9,8 +9,13 @@ hand_scale: 0.2           # rad of finger target around the settled grasp per un
 gamma: 0.8
 gae_lambda: 0.9
 cells: [512, 512, 512]
-init_log_std: -1.0        # the policy's initial std before the tanh: exp(-1) = 0.37
+init_log_std: -1.0        # the policy's initial std before the tanh: exp(-1) = 0.37 (arm residual)
+finger_init_log_std: null # the same for the 20 finger targets per hand (reactive grasp); null: init_log_std
 lr: 3.0e-4
+lr_schedule: constant     # constant, or linear / cosine from lr to lr_end over total_frames
+lr_end: 0.0
+target_kl: null           # stop a batch's minibatch steps once one's approximate KL passes this; null: never
+critic_warmup_frames: 0   # before this many frames only the value network learns
 clip_epsilon: 0.2
 entropy_coef: 1.0e-3
 critic_coef: 0.5
@@ -29,5 +34,7 @@ frames_per_batch: 2048    # frames collected between updates, over all environme
 total_frames: 200000      # null: the paper's 60M (bimanual) / 40M (unimanual)
 curriculum_frames: 10000  # stick-kit contact off for this many frames first (drive=finger)
 eval_every_frames: 20000  # a deterministic evaluation episode, written to eval/step_N.json
+eval_episodes: 0          # and this many randomised ones (friction, gains), beside the planner's on them
+eval_seed: 0              # randomised evaluation episode i is seeded eval_seed + i
 checkpoint_every_frames: 20000
 time_limit_min: null      # stop (evaluate, checkpoint) after the batch that passes this many minutes

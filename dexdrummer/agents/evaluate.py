@@ -1,6 +1,7 @@
 """Evaluation of a policy: one deterministic episode, scored as ``dexdrummer play`` scores one.
 
-``dexdrummer eval checkpoint=PATH [song=...]`` writes what ``play`` writes (``metrics.json``,
+``dexdrummer eval checkpoint=PATH [song=...]`` (a run directory: its best evaluation's
+``checkpoints/best.pt``) writes what ``play`` writes (``metrics.json``,
 ``played.mid``, ``timeline.png``, ``video.mp4``, ``config.yaml``), so trained and planner-only
 performances compare file for file.
 """
@@ -35,28 +36,14 @@ def zero_actor(action_dim: int):
 
 
 def episode(env, actor, video: bool = False):
-    """One deterministic episode of ``actor`` on ``env``: (metrics, record, match)."""
+    """One episode of ``actor``'s deterministic policy on ``env``: (metrics, record, match).
+    ``actor`` None: the zero action (the planner alone, the grasp held)."""
     from dexdrummer.play import perform, performance_metrics
 
-    record = perform(env, policy_actor(actor), video=video, progress=False)
+    act = zero_actor(env.action_spec.shape[-1]) if actor is None else policy_actor(actor)
+    record = perform(env, act, video=video, progress=False)
     metrics, match = performance_metrics(env.base_env.task, record)
     return metrics, record, match
-
-
-def evaluate(env, actor, baseline: bool = True, frames: list | None = None) -> dict:
-    """Metrics of one deterministic episode of ``actor`` on ``env`` (``make_eval_env``); with
-    ``baseline`` also the zero-residual episode's F1 as ``planner_only_f1``. A list passed as
-    ``frames`` receives the episode's video frames."""
-    from dexdrummer.play import perform, performance_metrics
-
-    extra = {}
-    if baseline:
-        record = perform(env, zero_actor(env.action_spec.shape[-1]), progress=False)
-        extra["planner_only_f1"] = performance_metrics(env.base_env.task, record)[0]["f1"]
-    metrics, record, _ = episode(env, actor, video=frames is not None)
-    if frames is not None:
-        frames.extend(record["frames"])
-    return {**metrics, **extra}
 
 
 def checked_run_overrides(run_cfg, overrides_cfg):
@@ -81,18 +68,22 @@ def checked_run_overrides(run_cfg, overrides_cfg):
 
 
 def run_eval(cfg, overrides_cfg=None) -> dict:
-    """``dexdrummer eval``: the checkpoint's policy on its task (or the overridden song)."""
+    """``dexdrummer eval``: the checkpoint's policy on its task (or the overridden song). A run
+    directory gives its ``checkpoints/best.pt`` (``last.pt`` if it has none); a file is played as it
+    is: a checkpoint (``RUN/checkpoints/last.pt``) or a policy file (``export-policy format=checkpoint``)."""
     from omegaconf import OmegaConf
 
-    from dexdrummer.agents.checkpoint import load_checkpoint
+    from dexdrummer.agents.checkpoint import checkpoint_file, load_checkpoint
     from dexdrummer.agents.models import make_actor
     from dexdrummer.agents.setup import agent_config, make_eval_env, reward_config, task_configs, vecnorm_of
     from dexdrummer.config import ConfigError
     from dexdrummer.play import arm_costs, run_dir, write_performance
 
     if not cfg.get("checkpoint"):
-        raise ConfigError("eval needs checkpoint=PATH (a run directory or a .pt file)")
-    state = load_checkpoint(cfg.checkpoint)
+        raise ConfigError("eval needs checkpoint=PATH (a run directory, a checkpoint or a policy file)")
+    # A run directory: its best evaluation's policy (checkpoints/best.pt), as the run reports it.
+    path = checkpoint_file(cfg.checkpoint, prefer="best")
+    state = load_checkpoint(path)
     t0 = time.perf_counter()
     # The run's own config, with what this command line changes on top (song, segment, ...).
     run_cfg = OmegaConf.create(state["config"])
@@ -111,7 +102,7 @@ def run_eval(cfg, overrides_cfg=None) -> dict:
     out = run_dir(cfg.get("out"), "eval")
     (out / "config.yaml").write_text(OmegaConf.to_yaml(run_cfg, resolve=True))
     metrics, record, match = episode(env, actor, video=bool(cfg.get("video", True)))
-    metrics.update({"checkpoint": str(cfg.checkpoint), "frames": int(state["frames"]),
+    metrics.update({"checkpoint": str(path), "frames": int(state["frames"]),
                     "wall_s": time.perf_counter() - t0})
     write_performance(Path(out), env.base_env.task, record, metrics, match)
     env.close()

@@ -3,8 +3,9 @@ over each batch, TorchRL loggers.
 
 A run directory holds ``config.yaml``, ``logs/scalars/`` (TorchRL's CSV logger: one CSV per scalar,
 whatever other logger is chosen), ``checkpoints/`` (``step_N.pt`` and ``last.pt``: policy,
-value, optimiser, normaliser statistics, curriculum and frame count), ``eval/step_N.json``
-(deterministic evaluations; the last one with its video) and ``learning_curve.png``.
+value, optimiser, normaliser statistics, curriculum and frame count; ``best.pt``: the state at the
+best evaluation), ``eval/step_N.json`` (``evaluations.py``: the deterministic episode, the
+randomised ones, the planner alone on both; the last one with its video) and ``learning_curve.png``.
 """
 
 from __future__ import annotations
@@ -18,8 +19,10 @@ from typing import Any
 
 import torch
 
-from dexdrummer.agents.checkpoint import load_checkpoint, save_checkpoint
-from dexdrummer.agents.evaluate import evaluate
+from dexdrummer.agents.checkpoint import (TRAINING_KEYS, checkpoint_state, load_checkpoint, save_best,
+                                          save_checkpoint)
+from dexdrummer.agents.evaluations import (Evaluator, eval_scalars, make_randomised_eval_env, read_evaluations,
+                                           score)
 from dexdrummer.agents.models import make_actor, make_critic
 from dexdrummer.agents.runs import StopOnSignal, TrainingInterrupted, run_of, truncate_to
 from dexdrummer.agents.setup import (agent_config, make_eval_env, make_training_env, reward_config, task_configs,
@@ -67,8 +70,9 @@ def _log(loggers, scalars: dict, step: int) -> None:
 
 
 def learning_curve_png(out: Path) -> Path | None:
-    """Evaluation F1 (and hold ratio) against frames, from ``eval/step_N.json``."""
-    evals = sorted(((int(p.stem.split("_")[1]), json.loads(p.read_text())) for p in (out / "eval").glob("step_*.json")))
+    """Evaluation F1 against frames, from ``eval/step_N.json``: the policy's deterministic episode
+    and the planner alone on it; with randomised episodes, their mean and min-max band for both."""
+    evals = read_evaluations(out)
     if not evals:
         return None
     import matplotlib
@@ -78,14 +82,25 @@ def learning_curve_png(out: Path) -> Path | None:
 
     frames = [f for f, _ in evals]
     fig, ax = plt.subplots(figsize=(7, 3.5))
-    ax.plot(frames, [m["f1"] for _, m in evals], "o-", label="hit F1")
-    ax.plot(frames, [m["stick_hold_ratio"] for _, m in evals], "s--", alpha=0.6, label="stick held")
-    planner = [m.get("planner_only_f1") for _, m in evals if m.get("planner_only_f1") is not None]
-    if planner:
-        ax.axhline(planner[0], color="grey", ls=":", label=f"planner only ({planner[0]:.2f})")
+    ax.plot(frames, [m["f1"] for _, m in evals], "o-", color="C0", label="policy, deterministic episode")
+    ax.plot(frames, [m["stick_hold_ratio"] for _, m in evals], "s--", color="C2", alpha=0.5, label="stick held")
+    planner = evals[-1][1].get("planner_only_f1")
+    if planner is not None:
+        ax.axhline(planner, color="grey", ls=":", label=f"planner only ({planner:.2f})")
+    spread = [(f, m["randomised"]["f1"]) for f, m in evals if "randomised" in m]
+    if spread:
+        xs = [f for f, _ in spread]
+        n = evals[-1][1]["randomised"]["episodes"]
+        ax.plot(xs, [s["mean"] for _, s in spread], "-", color="C1", label=f"policy, {n} randomised (mean, min-max)")
+        ax.fill_between(xs, [s["min"] for _, s in spread], [s["max"] for _, s in spread], color="C1", alpha=0.2)
+        p = evals[-1][1].get("planner_only_randomised", {}).get("f1")
+        if p:
+            ax.axhline(p["mean"], color="C3", ls="--", alpha=0.7, label=f"planner only, randomised ({p['mean']:.2f})")
+            ax.axhspan(p["min"], p["max"], color="C3", alpha=0.08)
     ax.set_xlabel("frames")
+    ax.set_ylabel("hit F1")
     ax.set_ylim(-0.02, 1.02)
-    ax.legend(loc="lower right", fontsize=8)
+    ax.legend(loc="lower right", fontsize=7)
     ax.grid(alpha=0.3)
     ax.set_title(evals[-1][1].get("song", ""), fontsize=9)
     fig.tight_layout()
@@ -136,34 +151,63 @@ class PPOLearner:
             self.actor.load_state_dict(self.train_actor.state_dict())
             self.critic.load_state_dict(self.train_critic.state_dict())
 
-    def learn(self, batch) -> list[float]:
-        """Updates on one collected batch; returns the mean objective, critic and entropy losses."""
+    def learn(self, batch, frames: int = 0, total: int = 1) -> dict[str, float]:
+        """Updates on one collected batch, the run having trained ``frames`` of ``total`` before it.
+
+        The learning rate follows ``agent.lr_schedule``. Before ``agent.critic_warmup_frames`` only
+        the value network learns (the critic's loss alone: a fresh critic's advantages are noise,
+        and the policy starts as the planner). With ``agent.target_kl``, the batch's remaining
+        minibatch steps are skipped once a minibatch's approximate KL between the collecting policy
+        and the current one exceeds it (that minibatch's step included: the check comes before it).
+
+        Returns the means over the steps taken of the losses, ``kl_approx`` and ``clip_fraction``,
+        the critic's ``explained_variance`` on the fresh batch (the first epoch's minibatches,
+        before the critic learned from them), ``kl_max``, the ``steps`` taken, ``kl_stopped``
+        (1.0 when the KL limit ended the batch), ``policy_updated`` and ``lr``."""
         # Threads: the workers wait while the learner updates (the collection is synchronous), so
         # the learner takes learner_threads (default: every core) for its minibatches and gives the
         # collecting process its collector_threads back afterwards.
         from dexdrummer.agents.setup import cores
 
+        agent = self.agent
+        lr = agent.lr_at(frames, total)
+        for group in self.optim.param_groups:
+            group["lr"] = lr
+        update_policy = frames >= agent.critic_warmup_frames
         collecting = torch.get_num_threads()
-        torch.set_num_threads(self.agent.learner_threads or cores())
+        torch.set_num_threads(agent.learner_threads or cores())
         try:
             batch = batch.to(self.device)
             with torch.no_grad():
                 self.advantage(batch)
             self.buffer.empty()
             self.buffer.extend(batch.reshape(-1))
-            losses = []
-            for _ in range(self.agent.epochs):
+            logged = ("loss_objective", "loss_critic", "loss_entropy", "kl_approx", "clip_fraction")
+            rows, fresh_ev, stopped = [], [], False
+            for epoch in range(agent.epochs):
                 for _ in range(self.updates_per_epoch):
                     terms = self.loss(self.buffer.sample())
-                    total = terms["loss_objective"] + terms["loss_critic"] + terms["loss_entropy"]
+                    if epoch == 0 and "explained_variance" in terms.keys():
+                        fresh_ev.append(terms["explained_variance"].detach().reshape(()))
+                    if update_policy and agent.target_kl is not None and terms["kl_approx"] > agent.target_kl:
+                        stopped = True
+                        break
+                    total_loss = terms["loss_critic"]
+                    if update_policy:
+                        total_loss = total_loss + terms["loss_objective"] + terms["loss_entropy"]
                     self.optim.zero_grad()
-                    total.backward()
-                    torch.nn.utils.clip_grad_norm_(self.loss.parameters(), self.agent.max_grad_norm)
+                    total_loss.backward()
+                    torch.nn.utils.clip_grad_norm_(self.loss.parameters(), agent.max_grad_norm)
                     self.optim.step()
-                    losses.append(torch.stack([terms[k].detach() for k in
-                                               ("loss_objective", "loss_critic", "loss_entropy")]))
-                self._push()
-            return torch.stack(losses).mean(0).tolist()
+                    rows.append(torch.stack([terms[k].detach().reshape(()).float() for k in logged]))
+                if stopped:
+                    break
+            self._push()
+            stats = dict(zip(logged, torch.stack(rows).mean(0).tolist())) if rows else dict.fromkeys(logged, 0.0)
+            stats["kl_max"] = float(torch.stack(rows)[:, 3].max()) if rows else 0.0
+            stats["explained_variance"] = float(torch.stack(fresh_ev).mean()) if fresh_ev else float("nan")
+            stats.update(steps=float(len(rows)), kl_stopped=float(stopped), policy_updated=float(update_policy), lr=lr)
+            return stats
         finally:
             torch.set_num_threads(collecting)
 
@@ -190,7 +234,7 @@ def train(cfg, out: Path) -> dict:
     if resume is None and (out / "checkpoints" / "last.pt").is_file():
         raise ConfigError(f"{out} already holds a run (checkpoints/last.pt): resume={out} continues it, another "
                           "out= starts a new one")
-    state = load_checkpoint(resume) if resume else None
+    state = load_checkpoint(resume, keys=TRAINING_KEYS) if resume else None
     total = agent.frames_for(train_task.n_hands)
     if state is not None and int(state["frames"]) >= total:
         raise ConfigError(f"{resume}: already trained for {state['frames']} frames (total_frames {total})")
@@ -199,10 +243,13 @@ def train(cfg, out: Path) -> dict:
     # workers start; with one stage in this process they are set here.
     torch.set_num_threads(agent.collector_threads)
     env = make_training_env(train_task, reward, agent, costs, noise_std, seed)
-    eval_env = make_eval_env(eval_task, reward, agent, costs, seed)
+    evaluator = Evaluator(make_eval_env(eval_task, reward, agent, costs, seed),
+                          make_randomised_eval_env(cfg, eval_task, reward, agent, costs, seed)
+                          if agent.eval_episodes else None, agent)
     obs_dim = env.observation_spec["observation"].shape[-1]
     act_dim = env.action_spec.shape[-1]
-    actor = make_actor(obs_dim, act_dim, agent.cells, agent.init_log_std)
+    actor = make_actor(obs_dim, act_dim, agent.cells,
+                       agent.init_log_stds(train_task.n_hands, train_task.grasp_mode == "reactive"))
     critic = make_critic(obs_dim, agent.cells)
     learner = PPOLearner(actor, critic, agent)
     optim = learner.optim
@@ -213,7 +260,7 @@ def train(cfg, out: Path) -> dict:
             learner.pull()
         except ConfigError:
             env.close(raise_if_closed=False)
-            eval_env.close(raise_if_closed=False)
+            evaluator.close()
             raise
         log.info("resuming %s at %d frames", resume, frames)
     # Only now is the input known good: nothing in ``out`` changes before (a resume that does not
@@ -233,7 +280,8 @@ def train(cfg, out: Path) -> dict:
                            OmegaConf.to_container(cfg, resolve=True),
                            OmegaConf.to_container(cfg.wandb, resolve=True) if cfg.get("wandb") else None)
     bar = tqdm(total=total, initial=frames, unit="frame", desc="training", disable=not cfg.get("progress", True))
-    run = _Run(collector, learner, env, eval_env, actor, critic, cfg, agent, out, loggers, bar, total, frames)
+    run = _Run(collector, learner, env, evaluator, actor, critic, cfg, agent, out, loggers, bar, total, frames,
+               best=_best_so_far(out))
     stop = StopOnSignal()
     try:
         with stop.installed():
@@ -244,8 +292,7 @@ def train(cfg, out: Path) -> dict:
     finally:
         bar.close()
         collector.shutdown()
-        if not eval_env.is_closed:
-            eval_env.close()
+        evaluator.close()
     learning_curve_png(out)
     if stop.signum is not None:
         raise TrainingInterrupted(stop.signum, run.frames, out)
@@ -260,7 +307,7 @@ class _Run:
     collector: Any
     learner: PPOLearner
     env: Any
-    eval_env: Any
+    evaluator: Evaluator
     actor: Any
     critic: Any
     cfg: Any
@@ -271,6 +318,7 @@ class _Run:
     total: int
     frames: int = 0
     last_eval: dict = field(default_factory=dict)
+    best: tuple[float, float] | None = None  # the score (evaluations.score) of checkpoints/best.pt
 
     def loop(self, stop: StopOnSignal, frames: int) -> None:
         agent, out, loggers = self.agent, self.out, self.loggers
@@ -284,7 +332,7 @@ class _Run:
             with stop.updating():
                 collect_s = time.perf_counter() - t_batch
                 t_learn = time.perf_counter()
-                mean = self.learner.learn(batch)
+                stats = self.learner.learn(batch, frames, self.total)
                 self.collector.update_policy_weights_()
                 learn_s = time.perf_counter() - t_learn
                 n = batch.numel()
@@ -293,20 +341,28 @@ class _Run:
                 if done.any():
                     episode_rewards = batch["next", "episode_reward"][done].reshape(-1).tolist()
                 scalars = {"train/reward_per_step": batch["next", "reward"].mean(),
-                           "train/loss_objective": mean[0], "train/loss_critic": mean[1],
-                           "train/loss_entropy": mean[2],
+                           **{f"train/{k}": v for k, v in stats.items()},
                            "train/frames_per_s": n / max(collect_s + learn_s, 1e-9),
                            "train/collect_frames_per_s": n / max(collect_s, 1e-9),
                            "train/learn_share": learn_s / max(collect_s + learn_s, 1e-9)}
                 if episode_rewards:
                     scalars["train/episode_reward"] = sum(episode_rewards) / len(episode_rewards)
+                if done.any():
+                    # Episodes that ended by dropping a stick (terminated) rather than at the song's end.
+                    scalars["train/drop_share"] = batch["next", "terminated"].squeeze(-1)[done].float().mean()
                 _log(loggers, scalars, frames)
                 out_of_time = (agent.time_limit_min is not None
                                and time.perf_counter() - t_start >= 60 * agent.time_limit_min)
                 if frames >= next_eval or frames >= self.total or out_of_time:
-                    self.last_eval = _evaluate(self.eval_env, self.env, self.actor, out, frames, loggers,
-                                               video=frames >= self.total or out_of_time,
-                                               planner_only_f1=self.last_eval.get("planner_only_f1"))
+                    self.last_eval = _evaluate(self.evaluator, self.env, self.actor, out, frames, loggers,
+                                               video=frames >= self.total or out_of_time)
+                    if self.best is None or score(self.last_eval) > self.best:
+                        # The state that was evaluated: nothing has been collected since the update.
+                        save_best(out, checkpoint_state(frames, self.actor, self.critic, self.learner.optim,
+                                                        self.env, self.cfg),
+                                  {"frames": frames, **{k: self.last_eval[k] for k in
+                                                        ("f1", "stick_hold_ratio", "planner_only_f1")}})
+                        self.best = score(self.last_eval)
                     next_eval += agent.eval_every_frames
                 if frames >= next_ckpt or frames >= self.total or out_of_time:
                     save_checkpoint(out, frames, self.actor, self.critic, self.learner.optim, self.env, self.cfg)
@@ -322,24 +378,18 @@ class _Run:
                 break
 
 
-def _evaluate(eval_env, train_env, actor, out: Path, frames: int, loggers, video: bool = False,
-              planner_only_f1: float | None = None) -> dict:
-    """A deterministic evaluation, written to ``eval/step_N.json``; with ``video`` (the run's last
-    one) also ``eval/step_N.mp4``, logged to wandb when that is the logger and moviepy is there.
-    The planner-only episode is played only when ``planner_only_f1`` is not given: the evaluation
-    stage is deterministic and a zero action ignores the policy, so it scores the same every time."""
-    vecnorm_of(eval_env).load_state_dict(vecnorm_of(train_env).state_dict())
-    images = [] if video else None
-    metrics = evaluate(eval_env, actor, baseline=planner_only_f1 is None, frames=images)
-    if planner_only_f1 is not None:
-        metrics["planner_only_f1"] = planner_only_f1
+def _evaluate(evaluator: Evaluator, train_env, actor, out: Path, frames: int, loggers, video: bool = False) -> dict:
+    """An evaluation (``evaluations.Evaluator``), written to ``eval/step_N.json``; with ``video``
+    (the run's last one) also ``eval/step_N.mp4``, logged to wandb when that is the logger and
+    moviepy is there."""
+    metrics, images = evaluator.evaluate(actor, vecnorm_of(train_env).state_dict(), video=video)
     (out / "eval").mkdir(exist_ok=True)
     (out / "eval" / f"step_{frames}.json").write_text(json.dumps({"frames": frames, **metrics}, indent=2))
     if images:
         import imageio.v2 as imageio
         import numpy as np
 
-        fps = round(1 / eval_env.base_env.task.cfg.control_timestep)
+        fps = round(1 / evaluator.env.base_env.task.cfg.control_timestep)
         imageio.mimwrite(out / "eval" / f"step_{frames}.mp4", images, fps=fps, macro_block_size=8)
         for lg in loggers:
             if type(lg).__name__ == "WandbLogger":
@@ -348,9 +398,17 @@ def _evaluate(eval_env, train_env, actor, out: Path, frames: int, loggers, video
                                  fps=fps)
                 except ImportError as exc:  # wandb needs moviepy to encode video
                     log.warning("rollout video not logged to wandb: %s", str(exc).splitlines()[0])
-    _log(loggers, {f"eval/{k}": metrics[k] for k in ("f1", "precision", "recall", "stick_hold_ratio",
-                                                    "stick_tip_trajectory_error_m", "arm_energy")}, frames)
+    _log(loggers, eval_scalars(metrics), frames)
     return metrics
+
+
+def _best_so_far(out: Path) -> tuple[float, float] | None:
+    """The score of the run's ``checkpoints/best.pt`` (a resumed run keeps it unless it does better)."""
+    path = out / "checkpoints" / "best.pt"
+    if not path.is_file():
+        return None
+    evaluation = load_checkpoint(path).get("evaluation")
+    return score(evaluation) if evaluation else None
 
 
 def _resume_path(resume) -> Path | None:

@@ -3,7 +3,7 @@
 ``resume=RUN`` continues RUN in RUN, with RUN's own config: the command line may change only what
 a continued run can change (``RESUMABLE``); anything else it sets must equal the run's value, so a
 resume never trains a different run under the old name. Resuming truncates the run's scalar CSVs
-and evaluations to the checkpoint's frame count: frames logged after the last checkpoint (a run
+and evaluations to the checkpoint's frame count (and drops ``best.pt`` if it is later): frames logged after the last checkpoint (a run
 killed outright) are trained again, and would otherwise appear twice.
 
 SIGINT and SIGTERM (Ctrl-C; SLURM before it kills) stop a run with a checkpoint of its last
@@ -21,8 +21,9 @@ from dexdrummer.config import ConfigError
 
 # What may change when a run continues: its length, how often it evaluates and checkpoints, and how
 # it reports. Everything else defines the run.
-RESUMABLE = ("agent.total_frames", "agent.time_limit_min", "agent.eval_every_frames",
-             "agent.checkpoint_every_frames", "progress", "logger", "experiment", "wandb", "out", "resume")
+RESUMABLE = ("agent.total_frames", "agent.time_limit_min", "agent.eval_every_frames", "agent.eval_episodes",
+             "agent.eval_seed", "agent.checkpoint_every_frames", "progress", "logger", "experiment", "wandb", "out",
+             "resume")
 
 
 class TrainingInterrupted(BaseException):
@@ -111,6 +112,17 @@ def truncate_to(out: Path, frames: int) -> None:
             step = path.stem.split("_", 1)[1]
             if step.isdigit() and int(step) > frames:
                 path.unlink()
+    best = out / "checkpoints" / "best.pt"
+    if best.is_file():
+        import torch
+
+        # The best evaluation's state, when it came after the checkpoint, belongs to frames trained again.
+        try:
+            later = int(torch.load(best, map_location="cpu", weights_only=False)["frames"]) > frames
+        except Exception:  # a file cut by a kill: no state to keep
+            later = True
+        if later:
+            best.unlink()
 
 
 class StopOnSignal:

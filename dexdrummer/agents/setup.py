@@ -16,6 +16,7 @@ from typing import Any
 from dexdrummer.config import ConfigError, typed
 
 DRIVES = ("finger", "arm")
+LR_SCHEDULES = ("constant", "linear", "cosine")
 
 
 @dataclass(frozen=True)
@@ -30,7 +31,12 @@ class AgentConfig:
     gae_lambda: float = 0.9
     cells: tuple[int, ...] = (512, 512, 512)
     init_log_std: float = -1.0
+    finger_init_log_std: float | None = None
     lr: float = 3e-4
+    lr_schedule: str = "constant"
+    lr_end: float = 0.0
+    target_kl: float | None = None
+    critic_warmup_frames: int = 0
     clip_epsilon: float = 0.2
     entropy_coef: float = 1e-3
     critic_coef: float = 0.5
@@ -50,6 +56,8 @@ class AgentConfig:
     eval_every_frames: int = 20_000
     checkpoint_every_frames: int = 20_000
     time_limit_min: float | None = None
+    eval_episodes: int = 0
+    eval_seed: int = 0
 
     def __post_init__(self) -> None:
         from dexdrummer.agents.residual import CONTROLS
@@ -86,6 +94,14 @@ class AgentConfig:
             problems.append("epochs >= 1, lr > 0 and at least one hidden layer are needed")
         if min(self.eval_every_frames, self.checkpoint_every_frames) < 1 or self.curriculum_frames < 0:
             problems.append("eval_every_frames and checkpoint_every_frames must be >= 1, curriculum_frames >= 0")
+        if self.lr_schedule not in LR_SCHEDULES:
+            problems.append(f"lr_schedule must be one of {', '.join(LR_SCHEDULES)}, not {self.lr_schedule!r}")
+        if not 0 <= self.lr_end <= self.lr:
+            problems.append(f"lr_end must be in [0, lr], not {self.lr_end}")
+        if self.target_kl is not None and self.target_kl <= 0:
+            problems.append(f"target_kl must be positive (null: no limit), not {self.target_kl}")
+        if self.critic_warmup_frames < 0 or self.eval_episodes < 0:
+            problems.append("critic_warmup_frames and eval_episodes must be >= 0")
         if self.time_limit_min is not None and self.time_limit_min <= 0:
             problems.append(f"time_limit_min must be positive, not {self.time_limit_min}")
         if problems:
@@ -116,6 +132,24 @@ class AgentConfig:
         if self.device == "auto":
             return "cuda" if torch.cuda.is_available() else "cpu"
         return self.device
+
+    def lr_at(self, frames: int, total: int) -> float:
+        """The learning rate of the batch that starts after ``frames`` of a ``total``-frame run:
+        ``lr`` throughout (``constant``), or annealed from ``lr`` to ``lr_end`` over the run."""
+        import math
+
+        if self.lr_schedule == "constant":
+            return self.lr
+        done = min(max(frames / max(total, 1), 0.0), 1.0)
+        left = 1.0 - done if self.lr_schedule == "linear" else 0.5 * (1.0 + math.cos(math.pi * done))
+        return self.lr_end + (self.lr - self.lr_end) * left
+
+    def init_log_stds(self, n_hands: int, reactive: bool) -> list[float]:
+        """The policy's initial log-std per action dimension: per hand 7 arm values
+        (``init_log_std``) and, with the reactive grasp, 20 finger values (``finger_init_log_std``,
+        null: the same as the arm's), in the order of ``ResidualAction``."""
+        fingers = self.init_log_std if self.finger_init_log_std is None else self.finger_init_log_std
+        return n_hands * ([self.init_log_std] * 7 + ([fingers] * 20 if reactive else []))
 
     def frames_for(self, n_hands: int) -> int:
         """The run's length: ``total_frames``, or the paper's 60M bimanual / 40M unimanual."""

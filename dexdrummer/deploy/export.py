@@ -137,7 +137,7 @@ def export_policy(checkpoint, path) -> Path:
     for target in (path, meta_path(path)):
         if target.is_dir():
             raise ExportError(f"{target} is a directory: out= names the policy file to write (e.g. policy.pt)")
-    state = checkpoint if isinstance(checkpoint, dict) else load_checkpoint(checkpoint)
+    state = checkpoint if isinstance(checkpoint, dict) else load_checkpoint(checkpoint, prefer="best")
     actor, run_cfg, agent, task_cfg = _policy_from_checkpoint(state)
     mlp = actor.module[0].module[0]  # ProbabilisticActor > TensorDictModule > Sequential(MLP, NormalParamExtractor)
     loc, scale = vecnorm_loc_scale(state["vecnorm"])

@@ -512,7 +512,7 @@ def deploy(own: Mapping[str, str], run_overrides=None, deploy_overrides: Sequenc
     twin_cfg["latency_ms"] = _number(own, "latency_ms", twin_cfg.get("latency_ms", 20.0))
     twin_cfg["noise_std"] = _number(own, "noise_std", twin_cfg.get("noise_std", 0.0))
     settings = TwinSettings.from_dict(twin_cfg)
-    state = load_checkpoint(own["checkpoint"])
+    state = load_checkpoint(own["checkpoint"], prefer="best")  # a run directory: the policy eval plays
     t0 = time.perf_counter()
     run_cfg = OmegaConf.create(state["config"])
     run_cfg = OmegaConf.merge(run_cfg, checked_run_overrides(run_cfg, run_overrides or OmegaConf.create({})))
