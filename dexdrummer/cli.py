@@ -354,7 +354,10 @@ def _cmd_train(args: argparse.Namespace) -> int:
         print(f"dexdrummer: interrupted: {stop}", file=sys.stderr)
         return stop.exit_status
     f1 = f"evaluation F1 {m['f1']:.3f} (planner only {m.get('planner_only_f1', float('nan')):.3f}), " if m else ""
-    print(f"trained: {f1}stick held {m.get('stick_hold_ratio', float('nan')):.2f} -> {out}")
+    best = m.get("best")
+    best = (f"; best F1 {best['f1']:.3f} at {best['frames']} frames (checkpoints/best.pt, what eval plays)"
+            if best else "")
+    print(f"trained: {f1}stick held {m.get('stick_hold_ratio', float('nan')):.2f}{best} -> {out}")
     return 0
 
 

@@ -9,13 +9,19 @@ hand_scale: 0.2           # rad of finger target around the settled grasp per un
 gamma: 0.8
 gae_lambda: 0.9
 cells: [512, 512, 512]
-init_log_std: -1.0        # the policy's initial std before the tanh: exp(-1) = 0.37 (arm residual)
-finger_init_log_std: null # the same for the 20 finger targets per hand (reactive grasp); null: init_log_std
+# Exploration: the policy's initial log-std before the tanh, for the arm residual and the fingers.
+# Measured on jazz_hard's planner (F1 0.81) with that noise alone (README, Training): the 20 finger
+# targets per hand at exp(-1) drop a stick in every episode (F1 0.08-0.15), at exp(-4) none
+# (0.78), at exp(-5) 0.84; the arm at exp(-1) keeps the sticks but plays 0.53-0.72, at exp(-2)
+# 0.63-0.72. Before this, one std for both: init_log_std -1, finger_init_log_std null.
+init_log_std: -2.0        # the arm residual's: exp(-2) = 0.14, x arm_scale = 0.014 rad
+finger_init_log_std: -5.0 # the fingers' (reactive grasp); null: init_log_std
 lr: 3.0e-4
 lr_schedule: constant     # constant, or linear / cosine from lr to lr_end over total_frames
 lr_end: 0.0
 target_kl: null           # stop a batch's minibatch steps once one's approximate KL passes this; null: never
-critic_warmup_frames: 0   # before this many frames only the value network learns
+critic_warmup_frames: 4096 # batches that start before this many frames train the value network alone
+                          # (its explained variance on the first batch: 0.05; 0.6 after it). 0: none
 clip_epsilon: 0.2
 entropy_coef: 1.0e-3
 critic_coef: 0.5
@@ -34,7 +40,7 @@ frames_per_batch: 2048    # frames collected between updates, over all environme
 total_frames: 200000      # null: the paper's 60M (bimanual) / 40M (unimanual)
 curriculum_frames: 10000  # stick-kit contact off for this many frames first (drive=finger)
 eval_every_frames: 20000  # a deterministic evaluation episode, written to eval/step_N.json
-eval_episodes: 0          # and this many randomised ones (friction, gains), beside the planner's on them
+eval_episodes: 4          # and this many randomised ones (friction, gains), beside the planner's on them
 eval_seed: 0              # randomised evaluation episode i is seeded eval_seed + i
 checkpoint_every_frames: 20000
 time_limit_min: null      # stop (evaluate, checkpoint) after the batch that passes this many minutes

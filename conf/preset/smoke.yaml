@@ -13,5 +13,7 @@ agent:
   minibatch_size: 64
   epochs: 2
   curriculum_frames: 128
+  critic_warmup_frames: 128  # one batch: the policy learns from the second
+  eval_episodes: 2
   eval_every_frames: 256
   checkpoint_every_frames: 256

@@ -213,7 +213,8 @@ class PPOLearner:
 
 
 def train(cfg, out: Path) -> dict:
-    """Trains a policy as ``cfg`` says, in ``out``; returns the last evaluation's metrics."""
+    """Trains a policy as ``cfg`` says, in ``out``; returns the last evaluation's metrics, with
+    ``best`` (frames, f1, stick_hold_ratio, planner_only_f1) the evaluation of ``best.pt``."""
     from omegaconf import OmegaConf
     from tensordict.nn import set_composite_lp_aggregate
     from torchrl.collectors import Collector
@@ -296,7 +297,7 @@ def train(cfg, out: Path) -> dict:
     learning_curve_png(out)
     if stop.signum is not None:
         raise TrainingInterrupted(stop.signum, run.frames, out)
-    return run.last_eval
+    return {**run.last_eval, "best": run.best} if run.last_eval else {}
 
 
 @dataclass
@@ -318,7 +319,7 @@ class _Run:
     total: int
     frames: int = 0
     last_eval: dict = field(default_factory=dict)
-    best: tuple[float, float] | None = None  # the score (evaluations.score) of checkpoints/best.pt
+    best: dict | None = None  # the evaluation of checkpoints/best.pt: frames, f1, stick_hold_ratio, planner_only_f1
 
     def loop(self, stop: StopOnSignal, frames: int) -> None:
         agent, out, loggers = self.agent, self.out, self.loggers
@@ -356,13 +357,12 @@ class _Run:
                 if frames >= next_eval or frames >= self.total or out_of_time:
                     self.last_eval = _evaluate(self.evaluator, self.env, self.actor, out, frames, loggers,
                                                video=frames >= self.total or out_of_time)
-                    if self.best is None or score(self.last_eval) > self.best:
+                    if self.best is None or score(self.last_eval) > score(self.best):
                         # The state that was evaluated: nothing has been collected since the update.
+                        self.best = {"frames": frames, **{k: self.last_eval[k] for k in
+                                                          ("f1", "stick_hold_ratio", "planner_only_f1")}}
                         save_best(out, checkpoint_state(frames, self.actor, self.critic, self.learner.optim,
-                                                        self.env, self.cfg),
-                                  {"frames": frames, **{k: self.last_eval[k] for k in
-                                                        ("f1", "stick_hold_ratio", "planner_only_f1")}})
-                        self.best = score(self.last_eval)
+                                                        self.env, self.cfg), self.best)
                     next_eval += agent.eval_every_frames
                 if frames >= next_ckpt or frames >= self.total or out_of_time:
                     save_checkpoint(out, frames, self.actor, self.critic, self.learner.optim, self.env, self.cfg)
@@ -402,13 +402,10 @@ def _evaluate(evaluator: Evaluator, train_env, actor, out: Path, frames: int, lo
     return metrics
 
 
-def _best_so_far(out: Path) -> tuple[float, float] | None:
-    """The score of the run's ``checkpoints/best.pt`` (a resumed run keeps it unless it does better)."""
+def _best_so_far(out: Path) -> dict | None:
+    """The evaluation of the run's ``checkpoints/best.pt`` (a resumed run keeps it unless it does better)."""
     path = out / "checkpoints" / "best.pt"
-    if not path.is_file():
-        return None
-    evaluation = load_checkpoint(path).get("evaluation")
-    return score(evaluation) if evaluation else None
+    return load_checkpoint(path).get("evaluation") if path.is_file() else None
 
 
 def _resume_path(resume) -> Path | None:

@@ -30,13 +30,13 @@ class AgentConfig:
     gamma: float = 0.8
     gae_lambda: float = 0.9
     cells: tuple[int, ...] = (512, 512, 512)
-    init_log_std: float = -1.0
-    finger_init_log_std: float | None = None
+    init_log_std: float = -2.0
+    finger_init_log_std: float | None = -5.0
     lr: float = 3e-4
     lr_schedule: str = "constant"
     lr_end: float = 0.0
     target_kl: float | None = None
-    critic_warmup_frames: int = 0
+    critic_warmup_frames: int = 4096
     clip_epsilon: float = 0.2
     entropy_coef: float = 1e-3
     critic_coef: float = 0.5
@@ -56,7 +56,7 @@ class AgentConfig:
     eval_every_frames: int = 20_000
     checkpoint_every_frames: int = 20_000
     time_limit_min: float | None = None
-    eval_episodes: int = 0
+    eval_episodes: int = 4
     eval_seed: int = 0
 
     def __post_init__(self) -> None:
@@ -247,7 +247,8 @@ def _serial_envs(factory, seeds: list[int]):
 def make_training_env(task_cfg, reward: dict, agent: AgentConfig, arm_costs=None, noise_std: float = 0.0,
                       seed: int = 0):
     """``agent.num_envs`` stages, ``agent.envs_per_worker`` in each of ``agent.num_workers`` worker
-    processes (in this process when there is one stage), with the contact curriculum (finger drive),
+    processes (in this process when there is one stage), with the contact curriculum (finger drive;
+    contact on throughout otherwise),
     the observation normaliser and the episode-reward counter. Environment ``i`` (worker ``i //
     envs_per_worker``) is seeded ``seed + i``."""
     from torchrl.envs import RewardSum, TransformedEnv, VecNormV2
@@ -276,8 +277,11 @@ def make_training_env(task_cfg, reward: dict, agent: AgentConfig, arm_costs=None
         env = TransformedEnv(SleepyParallelEnv(w, worker, mp_start_method="fork", create_env_kwargs=kwargs,
                                                num_threads=agent.collector_threads,
                                                num_sub_threads=agent.worker_threads))
-    if agent.drive == "finger" and agent.curriculum_frames > 0:
-        env.append_transform(ContactCurriculum(agent.curriculum_frames))
+    # The contact switch is part of every stage's input (its state): worker processes receive the
+    # parent's buffer of it, False unless something sets it, so a run without a curriculum trained
+    # with the sticks passing through the kit throughout (measured: the same rewards as contact off).
+    # Without a curriculum (drive=arm, curriculum_frames=0) the switch is set on from the first frame.
+    env.append_transform(ContactCurriculum(agent.curriculum_frames if agent.drive == "finger" else 0))
     env.append_transform(VecNormV2(in_keys=["observation"], decay=0.9999, reduce_batch_dims=True))
     env.append_transform(RewardSum())
     return env

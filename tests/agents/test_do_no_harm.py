@@ -156,7 +156,7 @@ def batch():
     from tensordict.nn import set_composite_lp_aggregate
     from torchrl.collectors import Collector
 
-    from dexdrummer.agents.models import make_actor, make_critic
+    from dexdrummer.agents.models import make_actor
     from dexdrummer.agents.setup import agent_config, make_training_env, reward_config, task_configs
     from dexdrummer.config import compose
 
@@ -182,6 +182,7 @@ def _learner(batch, **agent_overrides):
     from dexdrummer.config import compose
 
     cfg, obs_dim, act_dim, actor_state, _ = batch
+    agent_overrides = {"critic_warmup_frames": 0, **agent_overrides}  # the policy learns unless told otherwise
     agent = agent_config(compose([*TINY, "agent.num_envs=1", "agent.device=cpu",
                                   *(f"agent.{k}={v}" for k, v in agent_overrides.items())]))
     torch.manual_seed(1)

@@ -127,7 +127,7 @@ def test_a_time_limit_ends_the_run_with_an_evaluation_and_a_checkpoint(tmp_path)
     out = tmp_path / "timed"
     args = [a for a in TINY if not a.startswith("agent.total_frames")]
     assert main(["train", *args, "agent.total_frames=100000", "agent.time_limit_min=0.0001", f"out={out}"]) == 0
-    assert {p.name for p in (out / "checkpoints").iterdir()} == {"step_64.pt", "last.pt"}
+    assert {p.name for p in (out / "checkpoints").iterdir()} == {"step_64.pt", "last.pt", "best.pt"}
     assert (out / "eval" / "step_64.json").is_file()
 
 
@@ -161,4 +161,32 @@ def test_the_papers_variants_shape_the_policy_and_its_rewards():
     env, reward = built("grasp=fixed", "drive=arm")
     assert env.action_spec.shape[-1] == 7  # the fingers hold the settled grasp: no finger actions
     assert reward["terms"]["arm_energy"] is None  # the arm-driven baseline: no arm-energy penalty ...
-    assert not any(isinstance(t, ContactCurriculum) for t in env.transform)  # ... and no curriculum
+    # ... and no curriculum: the contact switch on from the first frame
+    assert [t.disable_for_frames for t in env.transform if isinstance(t, ContactCurriculum)] == [0]
+
+
+@pytest.mark.slow
+def test_without_a_curriculum_the_workers_sticks_hit_the_kit_from_the_start():
+    from dexdrummer.agents.setup import agent_config, make_training_env, reward_config, task_configs
+    from dexdrummer.config import compose
+
+    def drum_reward(curriculum_frames: int) -> float:
+        # Two worker processes, the planner alone for 2 s (its first strokes land from 0.5 s).
+        cfg = compose(["preset=smoke", "randomization=none", "agent.num_envs=2", "agent.num_workers=2",
+                       f"agent.curriculum_frames={curriculum_frames}"])
+        agent = agent_config(cfg)
+        train_task, _, noise = task_configs(cfg)
+        env = make_training_env(train_task, reward_config(cfg, agent), agent, None, noise, 0)
+        try:
+            td, total = env.reset(), 0.0
+            for _ in range(40):
+                td["action"] = torch.zeros(*env.batch_size, env.action_spec.shape[-1])
+                td = env.step(td)["next"]
+                total += float(td["reward"].sum())
+            return total
+        finally:
+            env.close()
+
+    # With contact off the strokes pass through the pad: no drum-hit reward. The workers once kept
+    # contact off for the whole run when no curriculum set the switch (the same reward as here).
+    assert drum_reward(0) > drum_reward(10_000) + 1.0
