@@ -209,7 +209,7 @@ def _cmd_grasp_check(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
     from dexdrummer.config import ConfigError
-    from dexdrummer.envs.grasp_check import (DEFAULT_FINGER_LIFT, DEFAULT_LIFT, DEFAULT_PRESS, RAMP_S,
+    from dexdrummer.envs.grasp_check import (DEFAULT_LIFT, DEFAULT_PRESS, RAMP_S,
                                              check_finger_strokes, check_grasp)
     from dexdrummer.envs.torchrl_env import load_task_config
 
@@ -220,13 +220,13 @@ def _cmd_grasp_check(args: argparse.Namespace) -> int:
     cfg = load_task_config(hydra)
     if mode == "fingers":
         from dexdrummer.config import compose
-        from dexdrummer.play import finger_params
+        from dexdrummer.planning.actions import finger_params
 
         stroke = finger_params(compose(hydra))
         rates = [_positive(own, "rate_hz", r) for r in own.get("rate_hz", "2,4").split(",")]
         reports = check_finger_strokes(replace(cfg, grasp_mode="reactive"), rates_hz=rates,
                                        duration_s=_positive(own, "duration_s", own.get("duration_s", 20.0)),
-                                       lift=float(own.get("lift", DEFAULT_FINGER_LIFT)), stroke=stroke)
+                                       lift=float(own.get("lift", stroke.lift)), stroke=stroke)
         if args.json:
             print(json.dumps({"finger_strokes": [r.to_dict() for r in reports]}))
             return 0
@@ -274,7 +274,7 @@ def _cmd_grasp_synth(args: argparse.Namespace) -> int:
     from dexdrummer.config import ConfigError, compose
     from dexdrummer.envs import grasp_synth, grasp_trials
     from dexdrummer.envs.torchrl_env import load_task_config
-    from dexdrummer.play import finger_params
+    from dexdrummer.planning.actions import finger_params
 
     own, hydra = _split_own(args.overrides, ("out", "n_starts", "seed", "top"))
     cfg = load_task_config(hydra)
@@ -287,7 +287,8 @@ def _cmd_grasp_synth(args: argparse.Namespace) -> int:
         raise ConfigError("n_starts, seed and top must be integers") from None
     if n_starts < 1 or top < 1:
         raise ConfigError("n_starts and top must be at least 1")
-    model = grasp_synth.GripModel(timestep=cfg.physics_timestep)
+    model = grasp_synth.GripModel(timestep=cfg.physics_timestep,
+                                  pad_torsion=grasp_trials.DEFAULT_SQUEEZE.get("pad_torsion"))
     print(f"searching from {n_starts} starts (seed {seed}) ...", file=sys.stderr)
     candidates = grasp_synth.synthesise(n_starts=n_starts, seed=seed, model=model)
     stroke = finger_params(compose(hydra))
@@ -335,7 +336,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
     from dexdrummer.agents.ppo import train
     from dexdrummer.agents.runs import TrainingInterrupted, resumed_config, run_of
     from dexdrummer.config import compose
-    from dexdrummer.play import run_path
+    from dexdrummer.performance import run_path
 
     # Training randomises the stage as the paper does unless told otherwise; evaluation never does.
     chosen = any(o.split("=", 1)[0].lstrip("+~") == "randomization" for o in args.overrides)
@@ -361,15 +362,22 @@ def _cmd_train(args: argparse.Namespace) -> int:
     return 0
 
 
+MEDIA_KEYS = ("video", "audio")  # a performance's video.* and audio.* (conf/config.yaml)
+
+
 def _cmd_eval(args: argparse.Namespace) -> int:
     from omegaconf import OmegaConf
 
     from dexdrummer.agents.evaluate import run_eval
+    from dexdrummer.config import compose
 
-    own, rest = _split_own(args.overrides, ("checkpoint", "out", "video"))
-    cfg = OmegaConf.create({"checkpoint": own.get("checkpoint"), "out": own.get("out"),
-                            "video": own.get("video", "true").lower() in ("1", "true", "yes")})
-    m = run_eval(cfg, _dotlist(rest))
+    own, rest = _split_own(args.overrides, ("checkpoint", "out"))
+    # The video and sound are this command's (conf/config.yaml's keys, the run's own aside).
+    media = [o for o in rest if o.split("=", 1)[0].lstrip("+").split(".", 1)[0] in MEDIA_KEYS]
+    composed = compose(media)
+    cfg = OmegaConf.create({"checkpoint": own.get("checkpoint"), "out": own.get("out"), "video": composed.video,
+                            "audio": composed.audio})
+    m = run_eval(cfg, _dotlist([o for o in rest if o not in media]))
     print(f"{m['song']}: F1 {m['f1']:.3f} (precision {m['precision']:.3f}, recall {m['recall']:.3f}), stick held "
           f"{m['stick_hold_ratio']:.2f}, tip error {m['stick_tip_trajectory_error_m'] * 1000:.0f} mm -> {m['out']}")
     return 0
@@ -516,7 +524,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
 
     p = add("play", _cmd_play, "perform a song with the planner and score it (song=NAME_OR_PATH "
-                               "[tempo_scale=3] [hands=2] [video=true] [out=DIR] [task=...])")
+                               "[tempo_scale=3] [hands=2] [video=false] [video.cameras=drummer,front] "
+                               "[video.fps=60] [audio.reference=true] [out=DIR] [task=...])")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
 
     p = add("train", _cmd_train, "train a policy with PPO ([preset=smoke|cpu|paper] [task=...] [song=...] "
@@ -525,7 +534,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
 
     p = add("eval", _cmd_eval, "evaluate a trained policy as `play` does (checkpoint=RUN_DIR (its best.pt), "
-                               "a .pt checkpoint or policy file [song=...] [out=DIR])")
+                               "a .pt checkpoint or policy file [song=...] [video.KEY=VALUE] [audio.KEY=VALUE] "
+                               "[out=DIR])")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
 
     p = add("deploy", _cmd_deploy, "run a trained policy at 20 Hz on a robot and score it (checkpoint=PATH "

@@ -1,9 +1,9 @@
 """Evaluation of a policy: one deterministic episode, scored as ``dexdrummer play`` scores one.
 
 ``dexdrummer eval checkpoint=PATH [song=...]`` (a run directory: its best evaluation's
-``checkpoints/best.pt``) writes what ``play`` writes (``metrics.json``,
-``played.mid``, ``timeline.png``, ``video.mp4``, ``config.yaml``), so trained and planner-only
-performances compare file for file.
+``checkpoints/best.pt``) writes what ``play`` writes, through the same ``dexdrummer.performance``
+(``metrics.json``, ``played.mid``, ``timeline.png``, ``played.wav``, ``video.mp4``, ``config.yaml``),
+so trained and planner-only performances compare file for file.
 """
 
 from __future__ import annotations
@@ -35,10 +35,11 @@ def zero_actor(action_dim: int):
     return act
 
 
-def episode(env, actor, video: bool = False):
-    """One episode of ``actor``'s deterministic policy on ``env``: (metrics, record, match).
-    ``actor`` None: the zero action (the planner alone, the grasp held)."""
-    from dexdrummer.play import perform, performance_metrics
+def episode(env, actor, video=None):
+    """One episode of ``actor``'s deterministic policy on ``env``, with ``video`` (a
+    ``VideoRecorder``) recording it: (metrics, record, match). ``actor`` None: the zero action
+    (the planner alone, the grasp held)."""
+    from dexdrummer.performance import perform, performance_metrics
 
     act = zero_actor(env.action_spec.shape[-1]) if actor is None else policy_actor(actor)
     record = perform(env, act, video=video, progress=False)
@@ -77,10 +78,12 @@ def run_eval(cfg, overrides_cfg=None) -> dict:
     from dexdrummer.agents.models import make_actor
     from dexdrummer.agents.setup import agent_config, make_eval_env, reward_config, task_configs, vecnorm_of
     from dexdrummer.config import ConfigError
-    from dexdrummer.play import arm_costs, run_dir, write_performance
+    from dexdrummer.performance import media_settings, run_dir, write_performance
+    from dexdrummer.planning.actions import arm_costs
 
     if not cfg.get("checkpoint"):
         raise ConfigError("eval needs checkpoint=PATH (a run directory, a checkpoint or a policy file)")
+    media = media_settings(cfg)
     # A run directory: its best evaluation's policy (checkpoints/best.pt), as the run reports it.
     path = checkpoint_file(cfg.checkpoint, prefer="best")
     state = load_checkpoint(path)
@@ -99,12 +102,14 @@ def run_eval(cfg, overrides_cfg=None) -> dict:
     except RuntimeError as exc:
         raise ConfigError(f"the checkpoint's policy does not fit this task ({str(exc).splitlines()[0]})") from None
     vecnorm_of(env).load_state_dict(state["vecnorm"])
+    if media.video.enabled:
+        media.video.check(env.base_env.task, env.base_env.physics)  # a bad camera fails before anything is written
     out = run_dir(cfg.get("out"), "eval")
     (out / "config.yaml").write_text(OmegaConf.to_yaml(run_cfg, resolve=True))
-    metrics, record, match = episode(env, actor, video=bool(cfg.get("video", True)))
+    metrics, record, match = episode(env, actor, video=media.recorder(Path(out) / "video.mp4"))
     metrics.update({"checkpoint": str(path), "frames": int(state["frames"]),
                     "wall_s": time.perf_counter() - t0})
-    write_performance(Path(out), env.base_env.task, record, metrics, match)
+    write_performance(Path(out), env.base_env.task, record, metrics, match, media)
     env.close()
     metrics["out"] = str(out)
     return metrics

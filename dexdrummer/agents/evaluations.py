@@ -94,23 +94,30 @@ class Evaluator:
                 self._planner["planner_only_randomised"] = randomised_episodes(self.randomised_env, None, self.seeds)
         return self._planner
 
-    def evaluate(self, actor, training_vecnorm_state: dict, video: bool = False) -> tuple[dict, list]:
-        """(metrics, video frames) of ``actor`` with the normaliser at ``training_vecnorm_state``:
-        the deterministic episode's metrics at the top level, ``randomised`` (with
-        ``agent.eval_episodes``) and the planner-only figures beside them."""
+    def evaluate(self, actor, training_vecnorm_state: dict, video: Path | None = None, media=None) -> dict:
+        """The metrics of ``actor`` with the normaliser at ``training_vecnorm_state``: the
+        deterministic episode's at the top level, ``randomised`` (with ``agent.eval_episodes``) and
+        the planner-only figures beside them. With a ``video`` path the deterministic episode is
+        recorded there with its sound beside it (``.wav``), as ``media`` (``MediaSettings``) says;
+        their figures join the metrics."""
         from dexdrummer.agents.evaluate import episode
         from dexdrummer.agents.setup import vecnorm_of
+        from dexdrummer.performance import MediaSettings
+        from dexdrummer.performance.outputs import write_media
 
         for env in (self.env, self.randomised_env):
             if env is not None:
                 vecnorm_of(env).load_state_dict(training_vecnorm_state)
-        metrics, record, _ = episode(self.env, actor, video=video)
+        media = media or MediaSettings()
+        metrics, record, _ = episode(self.env, actor, video=media.recorder(Path(video)) if video is not None else None)
+        if video is not None:
+            metrics.update(write_media(self.env.base_env.task, record, media, Path(video).with_suffix(".wav")))
         metrics = {**metrics, **self.planner_only()}
         if self.seeds:
             metrics["randomised"] = randomised_episodes(self.randomised_env, actor, self.seeds)
             # in the order of the file: the policy's spread, then the planner's on the same episodes
             metrics["planner_only_randomised"] = metrics.pop("planner_only_randomised")
-        return metrics, record["frames"]
+        return metrics
 
     def close(self) -> None:
         for env in (self.env, self.randomised_env):

@@ -220,7 +220,8 @@ def train(cfg, out: Path) -> dict:
     from torchrl.collectors import Collector
     from tqdm import tqdm
 
-    from dexdrummer.play import arm_costs
+    from dexdrummer.performance import media_settings
+    from dexdrummer.planning.actions import arm_costs
 
     set_composite_lp_aggregate(False).set()
     agent = agent_config(cfg)
@@ -229,6 +230,7 @@ def train(cfg, out: Path) -> dict:
     train_task, eval_task, noise_std = task_configs(cfg)
     reward = reward_config(cfg, agent)
     costs = arm_costs(cfg)
+    media = media_settings(cfg)  # the last evaluation's video and sound
     seed = int(cfg.get("seed", 0))
     torch.manual_seed(seed)
     resume = _resume_path(cfg.get("resume"))
@@ -282,7 +284,7 @@ def train(cfg, out: Path) -> dict:
                            OmegaConf.to_container(cfg.wandb, resolve=True) if cfg.get("wandb") else None)
     bar = tqdm(total=total, initial=frames, unit="frame", desc="training", disable=not cfg.get("progress", True))
     run = _Run(collector, learner, env, evaluator, actor, critic, cfg, agent, out, loggers, bar, total, frames,
-               best=_best_so_far(out))
+               best=_best_so_far(out), media=media)
     stop = StopOnSignal()
     try:
         with stop.installed():
@@ -320,6 +322,7 @@ class _Run:
     frames: int = 0
     last_eval: dict = field(default_factory=dict)
     best: dict | None = None  # the evaluation of checkpoints/best.pt: frames, f1, stick_hold_ratio, planner_only_f1
+    media: Any = None  # the last evaluation's video and sound (MediaSettings)
 
     def loop(self, stop: StopOnSignal, frames: int) -> None:
         agent, out, loggers = self.agent, self.out, self.loggers
@@ -356,7 +359,7 @@ class _Run:
                                and time.perf_counter() - t_start >= 60 * agent.time_limit_min)
                 if frames >= next_eval or frames >= self.total or out_of_time:
                     self.last_eval = _evaluate(self.evaluator, self.env, self.actor, out, frames, loggers,
-                                               video=frames >= self.total or out_of_time)
+                                               video=frames >= self.total or out_of_time, media=self.media)
                     if self.best is None or score(self.last_eval) > score(self.best):
                         # The state that was evaluated: nothing has been collected since the update.
                         self.best = {"frames": frames, **{k: self.last_eval[k] for k in
@@ -378,24 +381,26 @@ class _Run:
                 break
 
 
-def _evaluate(evaluator: Evaluator, train_env, actor, out: Path, frames: int, loggers, video: bool = False) -> dict:
+def _evaluate(evaluator: Evaluator, train_env, actor, out: Path, frames: int, loggers, video: bool = False,
+              media=None) -> dict:
     """An evaluation (``evaluations.Evaluator``), written to ``eval/step_N.json``; with ``video``
-    (the run's last one) also ``eval/step_N.mp4``, logged to wandb when that is the logger and
-    moviepy is there."""
-    metrics, images = evaluator.evaluate(actor, vecnorm_of(train_env).state_dict(), video=video)
-    (out / "eval").mkdir(exist_ok=True)
-    (out / "eval" / f"step_{frames}.json").write_text(json.dumps({"frames": frames, **metrics}, indent=2))
-    if images:
-        import imageio.v2 as imageio
-        import numpy as np
+    (the run's last one) also ``eval/step_N.mp4`` with its sound (``eval/step_N.wav``), as
+    ``media`` says (``dexdrummer.performance``, as ``play`` and ``eval`` write theirs), logged to
+    wandb when that is the logger and moviepy is there."""
+    from dexdrummer.performance import MediaSettings
 
-        fps = round(1 / evaluator.env.base_env.task.cfg.control_timestep)
-        imageio.mimwrite(out / "eval" / f"step_{frames}.mp4", images, fps=fps, macro_block_size=8)
+    media = media or MediaSettings()
+    (out / "eval").mkdir(exist_ok=True)
+    path = out / "eval" / f"step_{frames}.mp4"
+    record_video = video and media.video.enabled
+    metrics = evaluator.evaluate(actor, vecnorm_of(train_env).state_dict(), video=path if record_video else None,
+                                 media=media)
+    (out / "eval" / f"step_{frames}.json").write_text(json.dumps({"frames": frames, **metrics}, indent=2))
+    if record_video:
         for lg in loggers:
             if type(lg).__name__ == "WandbLogger":
-                try:
-                    lg.log_video("eval/rollout", torch.from_numpy(np.stack(images)).permute(0, 3, 1, 2), step=frames,
-                                 fps=fps)
+                try:  # the file, sound and all
+                    lg.log_video("eval/rollout", str(path), step=frames, fps=media.video.fps)
                 except ImportError as exc:  # wandb needs moviepy to encode video
                     log.warning("rollout video not logged to wandb: %s", str(exc).splitlines()[0])
     _log(loggers, eval_scalars(metrics), frames)

@@ -28,11 +28,11 @@ def scripted_run(tmp_path_factory):
     real = Evaluator.evaluate
     calls = []
 
-    def scripted(self, actor, vecnorm_state, video=False):
-        metrics, frames = real(self, actor, vecnorm_state, video)
+    def scripted(self, actor, vecnorm_state, video=None, media=None):
+        metrics = real(self, actor, vecnorm_state, video, media)
         metrics["f1"], metrics["stick_hold_ratio"] = SCRIPT[len(calls)]
         calls.append(metrics)
-        return metrics, frames
+        return metrics
 
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(Evaluator, "evaluate", scripted)
@@ -105,7 +105,7 @@ def stage():
     from dexdrummer.agents.models import make_actor
     from dexdrummer.agents.setup import agent_config, make_eval_env, reward_config, task_configs
     from dexdrummer.config import compose
-    from dexdrummer.play import arm_costs
+    from dexdrummer.planning.actions import arm_costs
 
     cfg = compose([*TINY[:1], "segment.duration_s=1.0", "randomization=paper", "agent.eval_episodes=3"])
     agent = agent_config(cfg)
@@ -137,10 +137,10 @@ def test_the_randomised_evaluation_is_seeded_and_reproducible(stage):
     state = vecnorm_of(env).state_dict()
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(type(randomised.base_env.task), "_start_episode", recording)
-        first, _ = Evaluator(env, randomised, agent).evaluate(actor, state)
+        first = Evaluator(env, randomised, agent).evaluate(actor, state)
         draws_first = list(drawn)
         drawn.clear()
-        second, _ = Evaluator(env, randomised, agent).evaluate(actor, state)
+        second = Evaluator(env, randomised, agent).evaluate(actor, state)
     assert first == second  # every figure, the planner's and the policy's, to the last digit
     # Each episode draws its own friction and gains, the same ones in every evaluation and for the
     # planner as for the policy (the draws of the compile-time reset aside, which are (0, 1)).
