@@ -11,15 +11,18 @@ gae_lambda: 0.9
 cells: [512, 512, 512]
 # Exploration: the policy's initial log-std before the tanh, for the arm residual and the fingers.
 # Measured on jazz_hard's planner (F1 0.81) with that noise alone (README, Training): the 20 finger
-# targets per hand at exp(-1) drop a stick in every episode (F1 0.08-0.15), at exp(-4) none
-# (0.78), at exp(-5) 0.84; the arm at exp(-1) keeps the sticks but plays 0.53-0.72, at exp(-2)
-# 0.63-0.72. Before this, one std for both: init_log_std -1, finger_init_log_std null.
+# targets per hand at exp(-1) drop a stick in every episode (F1 0.00-0.15), at exp(-4) none
+# (0.76-0.80), at exp(-5) 0.84; the arm at exp(-1) keeps the sticks but plays 0.53-0.72, at
+# exp(-2) 0.63-0.72. The paper's (one std for both): init_log_std -1, finger_init_log_std null.
 init_log_std: -2.0        # the arm residual's: exp(-2) = 0.14, x arm_scale = 0.014 rad
 finger_init_log_std: -5.0 # the fingers' (reactive grasp); null: init_log_std
 lr: 3.0e-4
 lr_schedule: constant     # constant, or linear / cosine from lr to lr_end over total_frames
 lr_end: 0.0
-target_kl: null           # stop a batch's minibatch steps once one's approximate KL passes this; null: never
+target_kl: 0.02           # stop a batch's minibatch steps once one's approximate KL passes this; null: never
+                          # (with finger_init_log_std -5 a tiny std makes a small step a large KL: without
+                          # the limit jazz_hard's KL reached 100-280 a batch and F1 fell to 0.53; with it, one
+                          # or two steps a batch and never below the planner. The paper's behaviour: null)
 critic_warmup_frames: 4096 # batches that start before this many frames train the value network alone
                           # (its explained variance on the first batch: 0.05; 0.6 after it). 0: none
 clip_epsilon: 0.2

@@ -35,7 +35,7 @@ class AgentConfig:
     lr: float = 3e-4
     lr_schedule: str = "constant"
     lr_end: float = 0.0
-    target_kl: float | None = None
+    target_kl: float | None = 0.02
     critic_warmup_frames: int = 4096
     clip_epsilon: float = 0.2
     entropy_coef: float = 1e-3

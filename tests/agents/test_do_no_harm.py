@@ -204,7 +204,7 @@ def _kl_to_collecting(actor, data) -> float:
 @pytest.mark.slow
 def test_the_kl_limit_stops_a_batchs_updates(batch):
     data = batch[-1]
-    free, free_actor, _ = _learner(batch, lr=0.01, epochs=8)
+    free, free_actor, _ = _learner(batch, lr=0.01, epochs=8, target_kl="null")
     stats = free.learn(data.clone())
     assert stats["steps"] == 16 and stats["kl_stopped"] == 0.0  # 8 epochs x 2 minibatches
     limited, limited_actor, _ = _learner(batch, lr=0.01, epochs=8, target_kl=0.02)
