@@ -1,8 +1,9 @@
 """Evaluation of a policy: one deterministic episode, scored as ``dexdrummer play`` scores one.
 
-``dexdrummer eval checkpoint=PATH [song=...]`` writes what ``play`` writes, through the same
-``dexdrummer.performance`` (``metrics.json``, ``played.mid``, ``timeline.png``, ``played.wav``,
-``video.mp4``, ``config.yaml``), so trained and planner-only performances compare file for file.
+``dexdrummer eval checkpoint=PATH [song=...]`` (a run directory: its best evaluation's
+``checkpoints/best.pt``) writes what ``play`` writes, through the same ``dexdrummer.performance``
+(``metrics.json``, ``played.mid``, ``timeline.png``, ``played.wav``, ``video.mp4``, ``config.yaml``),
+so trained and planner-only performances compare file for file.
 """
 
 from __future__ import annotations
@@ -35,32 +36,15 @@ def zero_actor(action_dim: int):
 
 
 def episode(env, actor, video=None):
-    """One deterministic episode of ``actor`` on ``env``, with ``video`` (a ``VideoRecorder``)
-    recording it: (metrics, record, match)."""
+    """One episode of ``actor``'s deterministic policy on ``env``, with ``video`` (a
+    ``VideoRecorder``) recording it: (metrics, record, match). ``actor`` None: the zero action
+    (the planner alone, the grasp held)."""
     from dexdrummer.performance import perform, performance_metrics
 
-    record = perform(env, policy_actor(actor), video=video, progress=False)
+    act = zero_actor(env.action_spec.shape[-1]) if actor is None else policy_actor(actor)
+    record = perform(env, act, video=video, progress=False)
     metrics, match = performance_metrics(env.base_env.task, record)
     return metrics, record, match
-
-
-def evaluate(env, actor, baseline: bool = True, video: Path | None = None, media=None) -> dict:
-    """Metrics of one deterministic episode of ``actor`` on ``env`` (``make_eval_env``); with
-    ``baseline`` also the zero-residual episode's F1 as ``planner_only_f1``. With a ``video``
-    path the episode is also recorded there, with its sound beside it (``.wav``), as ``media``
-    (``MediaSettings``) says; their figures join the metrics."""
-    from dexdrummer.performance import MediaSettings, perform, performance_metrics
-    from dexdrummer.performance.outputs import write_media
-
-    extra = {}
-    if baseline:
-        record = perform(env, zero_actor(env.action_spec.shape[-1]), progress=False)
-        extra["planner_only_f1"] = performance_metrics(env.base_env.task, record)[0]["f1"]
-    media = media or MediaSettings()
-    metrics, record, _ = episode(env, actor, video=media.recorder(Path(video)) if video is not None else None)
-    if video is not None:
-        metrics.update(write_media(env.base_env.task, record, media, Path(video).with_suffix(".wav")))
-    return {**metrics, **extra}
 
 
 def checked_run_overrides(run_cfg, overrides_cfg):
@@ -85,10 +69,12 @@ def checked_run_overrides(run_cfg, overrides_cfg):
 
 
 def run_eval(cfg, overrides_cfg=None) -> dict:
-    """``dexdrummer eval``: the checkpoint's policy on its task (or the overridden song)."""
+    """``dexdrummer eval``: the checkpoint's policy on its task (or the overridden song). A run
+    directory gives its ``checkpoints/best.pt`` (``last.pt`` if it has none); a file is played as it
+    is: a checkpoint (``RUN/checkpoints/last.pt``) or a policy file (``export-policy format=checkpoint``)."""
     from omegaconf import OmegaConf
 
-    from dexdrummer.agents.checkpoint import load_checkpoint
+    from dexdrummer.agents.checkpoint import checkpoint_file, load_checkpoint
     from dexdrummer.agents.models import make_actor
     from dexdrummer.agents.setup import agent_config, make_eval_env, reward_config, task_configs, vecnorm_of
     from dexdrummer.config import ConfigError
@@ -96,9 +82,11 @@ def run_eval(cfg, overrides_cfg=None) -> dict:
     from dexdrummer.planning.actions import arm_costs
 
     if not cfg.get("checkpoint"):
-        raise ConfigError("eval needs checkpoint=PATH (a run directory or a .pt file)")
+        raise ConfigError("eval needs checkpoint=PATH (a run directory, a checkpoint or a policy file)")
     media = media_settings(cfg)
-    state = load_checkpoint(cfg.checkpoint)
+    # A run directory: its best evaluation's policy (checkpoints/best.pt), as the run reports it.
+    path = checkpoint_file(cfg.checkpoint, prefer="best")
+    state = load_checkpoint(path)
     t0 = time.perf_counter()
     # The run's own config, with what this command line changes on top (song, segment, ...).
     run_cfg = OmegaConf.create(state["config"])
@@ -119,7 +107,7 @@ def run_eval(cfg, overrides_cfg=None) -> dict:
     out = run_dir(cfg.get("out"), "eval")
     (out / "config.yaml").write_text(OmegaConf.to_yaml(run_cfg, resolve=True))
     metrics, record, match = episode(env, actor, video=media.recorder(Path(out) / "video.mp4"))
-    metrics.update({"checkpoint": str(cfg.checkpoint), "frames": int(state["frames"]),
+    metrics.update({"checkpoint": str(path), "frames": int(state["frames"]),
                     "wall_s": time.perf_counter() - t0})
     write_performance(Path(out), env.base_env.task, record, metrics, match, media)
     env.close()

@@ -16,6 +16,7 @@ from typing import Any
 from dexdrummer.config import ConfigError, typed
 
 DRIVES = ("finger", "arm")
+LR_SCHEDULES = ("constant", "linear", "cosine")
 
 
 @dataclass(frozen=True)
@@ -29,8 +30,13 @@ class AgentConfig:
     gamma: float = 0.8
     gae_lambda: float = 0.9
     cells: tuple[int, ...] = (512, 512, 512)
-    init_log_std: float = -1.0
+    init_log_std: float = -2.0
+    finger_init_log_std: float | None = -5.0
     lr: float = 3e-4
+    lr_schedule: str = "constant"
+    lr_end: float = 0.0
+    target_kl: float | None = 0.02
+    critic_warmup_frames: int = 4096
     clip_epsilon: float = 0.2
     entropy_coef: float = 1e-3
     critic_coef: float = 0.5
@@ -50,6 +56,8 @@ class AgentConfig:
     eval_every_frames: int = 20_000
     checkpoint_every_frames: int = 20_000
     time_limit_min: float | None = None
+    eval_episodes: int = 4
+    eval_seed: int = 0
 
     def __post_init__(self) -> None:
         from dexdrummer.agents.residual import CONTROLS
@@ -86,6 +94,14 @@ class AgentConfig:
             problems.append("epochs >= 1, lr > 0 and at least one hidden layer are needed")
         if min(self.eval_every_frames, self.checkpoint_every_frames) < 1 or self.curriculum_frames < 0:
             problems.append("eval_every_frames and checkpoint_every_frames must be >= 1, curriculum_frames >= 0")
+        if self.lr_schedule not in LR_SCHEDULES:
+            problems.append(f"lr_schedule must be one of {', '.join(LR_SCHEDULES)}, not {self.lr_schedule!r}")
+        if not 0 <= self.lr_end <= self.lr:
+            problems.append(f"lr_end must be in [0, lr], not {self.lr_end}")
+        if self.target_kl is not None and self.target_kl <= 0:
+            problems.append(f"target_kl must be positive (null: no limit), not {self.target_kl}")
+        if self.critic_warmup_frames < 0 or self.eval_episodes < 0:
+            problems.append("critic_warmup_frames and eval_episodes must be >= 0")
         if self.time_limit_min is not None and self.time_limit_min <= 0:
             problems.append(f"time_limit_min must be positive, not {self.time_limit_min}")
         if problems:
@@ -116,6 +132,24 @@ class AgentConfig:
         if self.device == "auto":
             return "cuda" if torch.cuda.is_available() else "cpu"
         return self.device
+
+    def lr_at(self, frames: int, total: int) -> float:
+        """The learning rate of the batch that starts after ``frames`` of a ``total``-frame run:
+        ``lr`` throughout (``constant``), or annealed from ``lr`` to ``lr_end`` over the run."""
+        import math
+
+        if self.lr_schedule == "constant":
+            return self.lr
+        done = min(max(frames / max(total, 1), 0.0), 1.0)
+        left = 1.0 - done if self.lr_schedule == "linear" else 0.5 * (1.0 + math.cos(math.pi * done))
+        return self.lr_end + (self.lr - self.lr_end) * left
+
+    def init_log_stds(self, n_hands: int, reactive: bool) -> list[float]:
+        """The policy's initial log-std per action dimension: per hand 7 arm values
+        (``init_log_std``) and, with the reactive grasp, 20 finger values (``finger_init_log_std``,
+        null: the same as the arm's), in the order of ``ResidualAction``."""
+        fingers = self.init_log_std if self.finger_init_log_std is None else self.finger_init_log_std
+        return n_hands * ([self.init_log_std] * 7 + ([fingers] * 20 if reactive else []))
 
     def frames_for(self, n_hands: int) -> int:
         """The run's length: ``total_frames``, or the paper's 60M bimanual / 40M unimanual."""
@@ -213,7 +247,8 @@ def _serial_envs(factory, seeds: list[int]):
 def make_training_env(task_cfg, reward: dict, agent: AgentConfig, arm_costs=None, noise_std: float = 0.0,
                       seed: int = 0):
     """``agent.num_envs`` stages, ``agent.envs_per_worker`` in each of ``agent.num_workers`` worker
-    processes (in this process when there is one stage), with the contact curriculum (finger drive),
+    processes (in this process when there is one stage), with the contact curriculum (finger drive;
+    contact on throughout otherwise),
     the observation normaliser and the episode-reward counter. Environment ``i`` (worker ``i //
     envs_per_worker``) is seeded ``seed + i``."""
     from torchrl.envs import RewardSum, TransformedEnv, VecNormV2
@@ -242,8 +277,11 @@ def make_training_env(task_cfg, reward: dict, agent: AgentConfig, arm_costs=None
         env = TransformedEnv(SleepyParallelEnv(w, worker, mp_start_method="fork", create_env_kwargs=kwargs,
                                                num_threads=agent.collector_threads,
                                                num_sub_threads=agent.worker_threads))
-    if agent.drive == "finger" and agent.curriculum_frames > 0:
-        env.append_transform(ContactCurriculum(agent.curriculum_frames))
+    # The contact switch is part of every stage's input (its state): worker processes receive the
+    # parent's buffer of it, False unless something sets it, so a run without a curriculum trained
+    # with the sticks passing through the kit throughout (measured: the same rewards as contact off).
+    # Without a curriculum (drive=arm, curriculum_frames=0) the switch is set on from the first frame.
+    env.append_transform(ContactCurriculum(agent.curriculum_frames if agent.drive == "finger" else 0))
     env.append_transform(VecNormV2(in_keys=["observation"], decay=0.9999, reduce_batch_dims=True))
     env.append_transform(RewardSum())
     return env
