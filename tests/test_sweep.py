@@ -146,9 +146,11 @@ def test_a_killed_sweep_ends_its_workers_and_a_relaunch_resumes_its_runs(tmp_pat
             os.kill(pid, signal.SIGKILL)
     (finished,) = [p for p in out.iterdir() if (p / "DONE").is_file()]
     assert "planner_only" in finished.name
-    def record(run):  # what the run wrote (hydra rewrites its own .hydra/ and job log on every launch)
+    def record(run):  # what the run wrote (hydra rewrites its own .hydra/ and job log on every launch;
+        # wandb's service process appends to its own debug logs after the run has ended)
         return {p: p.stat().st_mtime_ns for p in run.rglob("*")
-                if p.is_file() and ".hydra" not in p.parts and p.name != "sweep.log"}
+                if p.is_file() and ".hydra" not in p.parts and p.name != "sweep.log"
+                and not ("wandb" in p.parts and p.name.startswith("debug"))}
 
     finished_files = record(finished)
     assert (finished / "eval" / "step_0.json") in finished_files
