@@ -81,7 +81,9 @@ class GripModel:
     The wrist hinge (about the mount's y axis, at the mount) pitches the palm normal, which moves
     the stick tip up and down as an arm stroke does; gravity points along the palm normal, as it
     does for the palm-down hand of the stage. The physics options and the hand-stick contacts
-    are the stage's, so a trial here settles and slips as the stage would.
+    are the stage's, so a trial here settles and slips as the stage would; ``pad_torsion`` is the
+    grip's torsional friction (``GraspSpec.pad_torsion``; None keeps ``contact.GRIP``'s, and
+    ``dexdrummer grasp-synth`` gives the one its grasp file will have).
     """
 
     WRIST_KP, WRIST_KV = 200.0, 4.0
