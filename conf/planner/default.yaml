@@ -12,6 +12,9 @@ primitives:
   clearance: 0.03       # a move between strikes keeps the tip this far above the surfaces it passes over ...
   max_clearance_lift: 0.30  # ... lifting up to this much for it
   max_stroke_s: 0.5     # a stroke rises and falls within this; in longer gaps the stick waits at the top
+  strike_lead_s: 0.02   # the tip meets the head this long before a stroke's planned bottom (which is
+                        # the strike press below the surface), so the bottom is placed this much after
+                        # the note (play-all: hits landed 20 ms early on average without it)
 arm:
   tracking: 100.0       # per m^2 of stick tip and tail error
   velocity: 1.0e-3      # per (rad/s)^2

@@ -18,7 +18,7 @@ physics_timestep: 0.001    # 1 ms: what the grasp needs (shared/reference/grasp_
 hit_window_s: 0.05
 strike_press: 0.03         # the plan drives the stick bead this far below a drum head at a strike ...
 cymbal_strike_press: 0.025 # ... and below a cymbal (deeper shook the stick loose on the ride) ...
-piece_strike_press: {snare: 0.035, hihat: 0.035, ride: 0.02}  # ... and per piece, over both (play-all measured)
+piece_strike_press: {snare: 0.035, hihat: 0.035, ride: 0.025}  # ... and per piece, over both (play-all measured)
                            # (these for five_finger, measured with play-all; matched.yaml played best with 0.04, 0.035 and {snare: 0.045, hihat: 0.045, ride: 0.03})
 debounce_s: 0.03
 grasp: five_finger         # conf/grasps/: five_finger (five fingers on the stick, finger strokes) or matched (the two-point pinch before it)

@@ -208,6 +208,7 @@ class SongTask(composer.Task):
                                      for s in self.sticks])
         self._stick_geoms = [physics.bind(s.geoms).element_id for s in self.sticks]
         self._palm_body = np.array([physics.bind(h.palm).element_id for h in self.hands])
+        self._bind_hand_load(physics)
         self._thumb_site = np.array([physics.bind(h.tip_site(1)).element_id for h in self.hands])
         self._index_site = np.array([physics.bind(h.tip_site(2)).element_id for h in self.hands])
         self._grasp_tip_site = np.array([m.name2id(f"panda_{s}/hand_{s}/grasp_tip", "site")
@@ -238,6 +239,36 @@ class SongTask(composer.Task):
                                  self.cfg.debounce_s)
         self._nominal_friction = m.geom_friction[self._stick_geom_ids, 0].copy()
         self._bound = True
+
+    def _bind_hand_load(self, physics) -> None:
+        """The hand's fingers as the end-effector load the arm's controller compensates.
+
+        A Franka's joint controller adds the gravity torque of its configured end-effector load to
+        every command, so the torque it is commanded (and the arm energy of the paper's Fig. 6) is
+        what moves the arm, not what holds the hand up. The arm links and the hand's wrist-side
+        bodies are ``gravcomp`` bodies; the fingers cannot be (MuJoCo's ``gravcomp`` would also
+        lift them off their own joints, which carry their weight on the real hand), so their
+        weight is taken off the arm joints as an applied torque, recomputed at every PD update
+        from where the fingers are. Without it a still arm under finger strokes spends 4.3 of its
+        4.5 energy (``play ... planner.stroke=fingers`` on exercise_240) holding the fingers up."""
+        m = physics.model
+        self._load_dofs = self._arm_joint_dadr.reshape(-1)
+        self._load_mass = np.array([[m.body_subtreemass[b], m.body_mass[b]] for b in self._palm_body])
+        self._load_jac = np.zeros((2, 3, m.nv))
+        self._load_torque = np.zeros((self.n_hands, 7))
+        self._gravity = float(-m.opt.gravity[2])
+
+    def _compensate_hand_load(self, m, d) -> None:
+        """Set the arms' applied torque to the fingers' weight (``_bind_hand_load``): the palm's
+        subtree (palm and fingers) less the palm, which is a gravcomp body itself."""
+        jac, tau = self._load_jac, self._load_torque
+        for h, palm in enumerate(self._palm_body):
+            mujoco.mj_jacSubtreeCom(m, d, jac[0], palm)
+            mujoco.mj_jacBodyCom(m, d, jac[1], None, palm)
+            sub, own = self._load_mass[h]
+            dofs = self._arm_joint_dadr[h]
+            tau[h] = self._gravity * (sub * jac[0, 2, dofs] - own * jac[1, 2, dofs])
+        d.qfrc_applied[self._load_dofs] = tau.reshape(-1)
 
     # Settling the grasp --------------------------------------------------------------------------
 
@@ -295,6 +326,7 @@ class SongTask(composer.Task):
                 grasp_lib.set_torque_squeeze_servos(m, self._hand_act[h], spec)
             d.ctrl[self._hand_act[h]] = grasp_lib.closing_targets(spec)
         mujoco.mj_kinematics(m.ptr, d.ptr)
+        mujoco.mj_comPos(m.ptr, d.ptr)
         for h in range(self.n_hands):
             spec = spec_of[h]
             P, R = d.xpos[self._palm_body[h]], d.xmat[self._palm_body[h]].reshape(3, 3)
@@ -313,6 +345,7 @@ class SongTask(composer.Task):
         self._set_stick_kit_contact(physics, False)  # nothing but the hand touches the sticks while settling
         dt = m.opt.timestep
         for _ in range(int(round(spec.close_s / dt))):
+            self._compensate_hand_load(m.ptr, d.ptr)
             mujoco.mj_step(m.ptr, d.ptr)
 
         d.eq_active[self._weld_ids] = 0
@@ -353,6 +386,7 @@ class SongTask(composer.Task):
         window = int(round(spec.still_window_s / dt))
         still, prev = 0, self._stick_in_palm(d)
         for steps in range(1, int(round(spec.settle_max_s / dt)) + 1):
+            self._compensate_hand_load(m.ptr, d.ptr)
             mujoco.mj_step(m.ptr, d.ptr)
             cur = self._stick_in_palm(d)
             speed = np.linalg.norm(cur[:, :3] - prev[:, :3], axis=1) / dt
@@ -554,6 +588,7 @@ class SongTask(composer.Task):
             n = self.cfg.n_substeps // pd
             frac = k / n if self.cfg.pd_interpolate else 1.0
             physics.data.ctrl[:] = self._cmd_prev + frac * (self._cmd_next - self._cmd_prev)
+            self._compensate_hand_load(physics.model.ptr, physics.data.ptr)
             self._sample_arm_speed(physics.data)  # at the PD updates, as control_step samples it
             self._sample_contacts(physics.data)
         self._substep += 1
@@ -634,6 +669,7 @@ class SongTask(composer.Task):
         frame_due = self.next_frame_s - FRAME_TIME_TOLERANCE_S  # infinite without a video
         for k in range(1, n_pd + 1):
             d.ctrl[:] = cmd_prev + (k / n_pd if self.cfg.pd_interpolate else 1.0) * cmd_delta
+            self._compensate_hand_load(m, d)
             # Thumb and index contact and the arms' speed, sampled at every PD update (10 ms):
             # cheaper than every step.
             np.maximum(count, sensordata[grip], out=count)

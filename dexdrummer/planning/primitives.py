@@ -37,6 +37,7 @@ class PrimitiveParams:
     clearance: float = 0.03
     max_clearance_lift: float = 0.30
     max_stroke_s: float = 0.5
+    strike_lead_s: float = 0.02
 
 
 def stroke_shape(t: np.ndarray, span: np.ndarray, max_stroke_s: float) -> np.ndarray:
@@ -121,8 +122,10 @@ def stick_plan(score: Score, hand_of_hit: np.ndarray, strike_points: Mapping[str
         pts = np.array([strike_points[pieces[i]] for i in mine], dtype=np.float64)
         # Strikes land on control steps: the arm's command is sampled every dt, so a bottom between
         # two samples would be cut off (the tip then stops short of the head). Rounding costs at most
-        # dt/2 of timing; a hand never plays two hits within one step (hand assignment).
-        ht = np.round(times[mine] / dt) * dt
+        # dt/2 of timing; a hand never plays two hits within one step (hand assignment). The bottom
+        # is planned through the surface (the task's strike press), so the tip meets the head about
+        # ``strike_lead_s`` before it: the step nearest the note plus that lead is the bottom.
+        ht = np.round((times[mine] + params.strike_lead_s) / dt) * dt
         for i in range(1, len(ht)):
             ht[i] = max(ht[i], ht[i - 1] + dt)
         # Waypoints: the start, every strike, then a rest above the last strike point.
