@@ -30,6 +30,18 @@ def test_every_hit_lands_on_its_strike_point_at_its_time():
         assert np.allclose(plan.tip[a.hand_of_hit[i], k], POINTS[hit.piece], atol=1e-9)
 
 
+def test_a_strike_bottoms_on_the_step_nearest_its_note_plus_the_strike_lead():
+    # 1.01 s: nearest step 1.00 s; with the 20 ms lead (the tip meets the head about that long
+    # before the bottom, which is planned through the surface) 1.05 s, whose crossing is nearer.
+    score = Score.from_arrays([1.01], ["snare"])
+    a = assign_hands(score, POINTS, tuple(map(tuple, START)))
+    h = a.hand_of_hit[0]
+    for lead, step in ((0.0, 20), (0.02, 21)):
+        plan = stick_plan(score, a.hand_of_hit, POINTS, START, BASES, 40, DT, PrimitiveParams(strike_lead_s=lead))
+        bottom = int(np.argmin(plan.tip[h, 5:30, 2])) + 5
+        assert bottom == step and np.allclose(plan.tip[h, step], POINTS["snare"], atol=1e-9)
+
+
 def test_the_tip_stays_above_the_line_between_strikes_and_lifts_with_the_gap():
     slow = Score.from_arrays([1.0, 2.0], ["snare", "snare"])
     fast = Score.from_arrays([1.0, 1.2], ["snare", "snare"])
