@@ -317,7 +317,12 @@ def _cmd_play(args: argparse.Namespace) -> int:
     from dexdrummer.config import compose
     from dexdrummer.play import play
 
-    m = play(compose(args.overrides))
+    own, rest = _split_own(args.overrides, ("policy",))
+    if own.get("policy"):
+        # A trained policy on top of the planner: what ``eval`` plays, with play's command line
+        # (``out=``, the media keys, ``song=`` and the rest; ``progress`` is play's own).
+        return _eval_and_report(own["policy"], [o for o in rest if not o.startswith("progress=")])
+    m = play(compose(rest))
     err = m["mean_abs_timing_error_s"]
     print(f"{m['song']}: F1 {m['f1']:.3f} (precision {m['precision']:.3f}, recall {m['recall']:.3f}, "
           f"{m['n_reference']} hits in the score, {m['n_played']} played"
@@ -366,16 +371,22 @@ MEDIA_KEYS = ("video", "audio")  # a performance's video.* and audio.* (conf/con
 
 
 def _cmd_eval(args: argparse.Namespace) -> int:
+    own, rest = _split_own(args.overrides, ("checkpoint",))
+    return _eval_and_report(own.get("checkpoint"), rest)
+
+
+def _eval_and_report(checkpoint: str | None, overrides: list[str]) -> int:
+    """``eval checkpoint=...`` (and ``play policy=...``): the policy's performance, one line."""
     from omegaconf import OmegaConf
 
     from dexdrummer.agents.evaluate import run_eval
     from dexdrummer.config import compose
 
-    own, rest = _split_own(args.overrides, ("checkpoint", "out"))
+    own, rest = _split_own(overrides, ("out",))
     # The video and sound are this command's (conf/config.yaml's keys, the run's own aside).
     media = [o for o in rest if o.split("=", 1)[0].lstrip("+").split(".", 1)[0] in MEDIA_KEYS]
     composed = compose(media)
-    cfg = OmegaConf.create({"checkpoint": own.get("checkpoint"), "out": own.get("out"), "video": composed.video,
+    cfg = OmegaConf.create({"checkpoint": checkpoint, "out": own.get("out"), "video": composed.video,
                             "audio": composed.audio})
     m = run_eval(cfg, _dotlist([o for o in rest if o not in media]))
     print(f"{m['song']}: F1 {m['f1']:.3f} (precision {m['precision']:.3f}, recall {m['recall']:.3f}), stick held "
@@ -525,7 +536,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = add("play", _cmd_play, "perform a song with the planner and score it (song=NAME_OR_PATH "
                                "[tempo_scale=3] [hands=2] [video=false] [video.cameras=drummer,front] "
-                               "[video.fps=60] [audio.reference=true] [out=DIR] [task=...])")
+                               "[video.fps=60] [audio.reference=true] [out=DIR] [task=...]; policy=FILE_OR_RUN: "
+                               "with a trained policy on top of the planner, as eval plays it)")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
 
     p = add("train", _cmd_train, "train a policy with PPO ([preset=smoke|cpu|paper] [task=...] [song=...] "

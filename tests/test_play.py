@@ -88,3 +88,17 @@ def test_the_planner_config_reaches_the_stick_plan():
     assert arm_costs(cfg).posture == 0.01
     with pytest.raises(ConfigError):
         compose(["planner.primitives.no_such_key=1"])
+
+
+@pytest.mark.slow
+def test_play_with_a_shipped_policy_writes_what_play_writes_and_plays_better_than_the_planner(tmp_path, capsys):
+    """``play policy=FILE``: the policy on top of the planner, scored and written as ``play`` is."""
+    common = ["song=jazz_hard", "task=bimanual_song", "video=false", "progress=false"]
+    assert main(["play", *common, f"out={tmp_path / 'planner'}"]) == 0
+    assert main(["play", *common, "policy=policies/jazz_hard_residual.pt", f"out={tmp_path / 'policy'}"]) == 0
+    planner, policy = (tmp_path / "planner", tmp_path / "policy")
+    assert sorted(p.name for p in planner.iterdir()) == sorted(p.name for p in policy.iterdir())
+    a, b = (json.loads((d / "metrics.json").read_text()) for d in (planner, policy))
+    assert b["checkpoint"] == "policies/jazz_hard_residual.pt" and b["n_reference"] == a["n_reference"]
+    # The shipped residual policy: 0.923 against the planner's 0.833 here (README, Training).
+    assert b["stick_hold_ratio"] == 1.0 and b["f1"] >= a["f1"] + 0.05
