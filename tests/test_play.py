@@ -45,7 +45,8 @@ def test_play_with_an_unknown_song_is_one_line(tmp_path):
 
 
 @pytest.mark.parametrize("override, needle", [("planner.arm.tolerance=-1", "tolerance must be positive"),
-                                              ("planner.arm.velocity_margin=1.5", "velocity_margin")])
+                                              ("planner.arm.velocity_margin=1.5", "velocity_margin"),
+                                              ("planner.primitives.strike_lead_s=-0.01", "strike_lead_s")])
 def test_play_with_an_impossible_planner_config_is_one_line_and_writes_nothing(tmp_path, override, needle):
     out = tmp_path / "run"
     proc = subprocess.run([sys.executable, "-m", "dexdrummer.cli", "play", override, f"out={out}"],

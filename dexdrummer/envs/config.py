@@ -81,6 +81,10 @@ class TaskConfig:
         unknown_pieces = sorted(set(self.piece_strike_press) - set(PIECES))
         if unknown_pieces:
             problems.append(f"piece_strike_press: unknown pieces {unknown_pieces} (pieces: {', '.join(PIECES)})")
+        if not 0.0 <= self.primitives.strike_lead_s <= self.control_timestep:
+            # More than a control step would move strikes onto other notes' steps, not their own.
+            problems.append(f"planner.primitives.strike_lead_s must be within [0, control_timestep "
+                            f"{self.control_timestep:g}] s, not {self.primitives.strike_lead_s:g}")
         if problems:
             raise ConfigError("task: " + "; ".join(problems))
 
