@@ -288,7 +288,8 @@ def _cmd_grasp_synth(args: argparse.Namespace) -> int:
     if n_starts < 1 or top < 1:
         raise ConfigError("n_starts and top must be at least 1")
     model = grasp_synth.GripModel(timestep=cfg.physics_timestep,
-                                  pad_torsion=grasp_trials.DEFAULT_SQUEEZE.get("pad_torsion"))
+                                  pad_torsion=grasp_trials.DEFAULT_SQUEEZE.get("pad_torsion"),
+                                  pad_rolling=grasp_trials.DEFAULT_SQUEEZE.get("pad_rolling"))
     print(f"searching from {n_starts} starts (seed {seed}) ...", file=sys.stderr)
     candidates = grasp_synth.synthesise(n_starts=n_starts, seed=seed, model=model)
     stroke = finger_params(compose(hydra))

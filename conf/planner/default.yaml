@@ -36,6 +36,9 @@ fingers:                # finger strokes (dexdrummer/planning/finger_stroke.py):
   strike: {thumb: 0.0, index: 0.0, middle: 0.12, ring: 0.0, little: 0.0}
   top: {thumb: 0.0, index: 0.05, middle: -0.05, ring: -0.2, little: 0.0}
   max_stroke_s: 0.5     # in longer gaps the stick waits at the top
-  lead_s: 0.03          # the press leads the strike by this much, so the fingers are easing off at the
-                        # impact (4 Hz, 20 s: 10 of 80 cycles with two hits at 0, none at 0.02-0.04)
+  lead_s: 0.01          # the press leads the strike by this much, so the fingers are easing off at the
+                        # impact. On pads without rolling friction (five_finger.yaml) the stick answers
+                        # sooner: exercise_240 played 1.0, 0.95, 0.95, 0.95 at 0, 0.01, 0.015, 0.02 and
+                        # 0.61 / 0.59 at 0.025 / 0.03 (hits late); at 0, 4 Hz strokes hit twice in 43
+                        # of 80 cycles (grasp-check mode=fingers), at 0.01 in none
   lift: 0.025           # with stroke=fingers, the settled grasp's tip this far (m) above the piece

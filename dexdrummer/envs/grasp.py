@@ -45,6 +45,13 @@ class GraspSpec:
     # it also brakes the pivot a finger stroke needs; a fingertip pad's patch on a 14 mm stick
     # is a few millimetres across.
     pad_torsion: float = 0.01
+    # m: their rolling friction. MuJoCo's elliptic cone holds every friction dimension of a contact
+    # in one ellipse, each over its coefficient, so a few millimetres of rolling resistance spend
+    # the cone on the stick's roll and leave less for the sliding that keeps it from creeping
+    # through the grip: the five-finger grip's arm strokes crept 12.4 mm over 20 s at 0.005 and
+    # 9.5 mm at 0 (bimanual 13.4 / 9.9 -> 8.3 / 8.2 mm), and a 60 s Groove funk segment held 0.80
+    # -> 0.87. matched.yaml's two-point pinch keeps 0.005 against rolling out of it.
+    pad_rolling: float = 0.005
     close_s: float = 0.6
     settle_max_s: float = 1.5
     still_speed: float = 0.002
@@ -90,8 +97,9 @@ def load_grasp(name: str = "five_finger") -> GraspSpec:
                           "DG-5F's rated torque (thumb, index, middle, ring, little)")
     if float(data.get("flex_force", 1.0)) > dg5f.STALL_TORQUE:
         raise ConfigError(f"{path}: flex_force above the DG-5F's stall torque ({dg5f.STALL_TORQUE} N m)")
-    if not 0.0 <= float(data.get("pad_torsion", 0.0)) <= 0.05:
-        raise ConfigError(f"{path}: pad_torsion is a length in metres, within [0, 0.05]")
+    for key in ("pad_torsion", "pad_rolling"):
+        if not 0.0 <= float(data.get(key, 0.0)) <= 0.05:
+            raise ConfigError(f"{path}: {key} is a length in metres, within [0, 0.05]")
     kp = data.get("flex_kp", 5.0)
     if isinstance(kp, list) and len(kp) != 5:
         raise ConfigError(f"{path}: flex_kp must be one stiffness or five (thumb, index, middle, ring, little)")

@@ -83,12 +83,13 @@ class GripModel:
     does for the palm-down hand of the stage. The physics options and the hand-stick contacts
     are the stage's, so a trial here settles and slips as the stage would; ``pad_torsion`` is the
     grip's torsional friction (``GraspSpec.pad_torsion``; None keeps ``contact.GRIP``'s, and
-    ``dexdrummer grasp-synth`` gives the one its grasp file will have).
+    ``dexdrummer grasp-synth`` gives the one its grasp file will have), ``pad_rolling`` its rolling one.
     """
 
     WRIST_KP, WRIST_KV = 200.0, 4.0
 
-    def __init__(self, timestep: float = contact.PHYSICS_OPTIONS["timestep"], pad_torsion: float | None = None):
+    def __init__(self, timestep: float = contact.PHYSICS_OPTIONS["timestep"], pad_torsion: float | None = None,
+                 pad_rolling: float | None = None):
         root = mjcf.RootElement(model="grip_synthesis")
         root.option.set_attributes(**{**contact.PHYSICS_OPTIONS, "timestep": timestep})
         root.option.gravity = (9.81, 0.0, 0.0)  # palm down: the palm normal (+x) points at the floor
@@ -104,7 +105,7 @@ class GripModel:
         self._weld = root.equality.add("weld", name="hold", body1=self.hand.palm, body2=self.stick.body,
                                        solref=(0.002, 1.0), active=False)
         contact.set_grip_contacts([*self.hand.mjcf_model.find_all("geom"), *self.stick.mjcf_model.find_all("geom")],
-                                  timestep, pad_torsion)
+                                  timestep, pad_torsion, pad_rolling)
         self.physics = mjcf.Physics.from_mjcf_model(root)
         p = self.physics
         m = p.model

@@ -161,7 +161,9 @@ def run_trials(model: GripModel, candidate: Candidate, squeeze: dict | None = No
 # over 20 s; at 0.002 the same stroke 25 mm and 4.4 mm, and the stroke of
 # conf/planner/default.yaml 55 mm and 5 mm). A pinch of 5 N m/rad let the stick sink into the palm
 # (drift 6-18 mm at 4 Hz); 40 turned it less (tip 24 vs 26 mm at 2 Hz).
-DEFAULT_SQUEEZE = dict(squeeze="torque", flex_kp=(20.0, 20.0, 40.0, 40.0, 40.0), pad_torsion=0.002)
+# No rolling friction on the pads (GraspSpec.pad_rolling: it spent the friction cone that holds
+# the stick from creeping through the grip).
+DEFAULT_SQUEEZE = dict(squeeze="torque", flex_kp=(20.0, 20.0, 40.0, 40.0, 40.0), pad_torsion=0.002, pad_rolling=0.0)
 
 
 def rank(candidates: list[Candidate], model: GripModel, squeeze: dict | None = None, top: int = 8,
@@ -205,4 +207,5 @@ def grasp_yaml(candidate: Candidate, trial: TrialResult, squeeze: dict, note: st
     else:
         lines.append(f"squeeze_rad: {spec.squeeze_rad:g}")
     lines.append(f"pad_torsion: {spec.pad_torsion:g}   # m, the pads' torsional friction (GraspSpec.pad_torsion)")
+    lines.append(f"pad_rolling: {spec.pad_rolling:g}   # m, their rolling friction (GraspSpec.pad_rolling)")
     return "\n".join(lines) + "\n"

@@ -119,7 +119,7 @@ class SongTask(composer.Task):
             weld = self._arena.mjcf_model.equality.add(
                 "weld", name=f"hold_{side}", body1=hand.palm, body2=stick.body, solref=(0.002, 1.0), active=False)
             contact.set_grip_contacts([*hand.mjcf_model.find_all("geom"), *stick.mjcf_model.find_all("geom")],
-                                      cfg.physics_timestep, spec.pad_torsion)
+                                      cfg.physics_timestep, spec.pad_torsion, spec.pad_rolling)
             self.arms.append(arm)
             self.hands.append(hand)
             self.sticks.append(stick)

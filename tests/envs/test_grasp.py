@@ -16,11 +16,9 @@ def test_grasp_holds_through_twenty_seconds_of_strikes(request, task, mode):
     r = check_grasp(replace(cfg, grasp_mode=mode), duration_s=20.0, rate_hz=2.0)
     assert r.strikes == 38
     assert r.hold_ratio == [1.0] * cfg.n_hands
-    assert max(r.max_drift_mm) < 20.0
-    # Every strike lands with exactly one hit, but for the full kit's right hand: its 2 cm strokes on the
-    # tilted mid tom graze the head (0.18 m/s) and land 23 of 38 (measured).
-    assert r.single_hit_strikes == r.hits
-    assert r.hits[-1] == r.strikes and r.hits[0] >= (r.strikes if cfg.n_hands == 1 else r.strikes // 2)
+    assert max(r.max_drift_mm) < 12.0  # 8.2-9.6 mm measured (issue 13 asks for 10)
+    # Every strike lands, with exactly one hit.
+    assert r.hits == [r.strikes] * cfg.n_hands and r.single_hit_strikes == r.hits
 
 
 def test_reactive_hand_holding_its_targets_equals_the_fixed_grasp(unimanual_cfg):
@@ -73,18 +71,20 @@ def test_the_grip_file_sets_the_pads_torsion_and_a_free_pivot_lets_the_fingers_t
         env = make_composer_env(cfg, seed=0)
         m, stick = env.physics.model, env.physics.bind(env.task.sticks[0].body).element_id
         grip = [g for g in range(m.ngeom) if m.geom_condim[g] == 6 and (m.geom_bodyid[g] == stick or m.geom_contype[g])]
-        return set(np.round(m.geom_friction[grip, 1], 6))
+        return set(map(tuple, np.round(m.geom_friction[grip, 1:], 6)))
 
-    assert pad_torsion(replace(unimanual_cfg, grasp="matched")) == {0.01}  # its two-point pinch needs the brake
+    # Torsional and rolling friction: the two-point pinch needs the brake and its rolling friction;
+    # the five-finger grip pivots freely and has none to roll against (GraspSpec.pad_rolling).
+    assert pad_torsion(replace(unimanual_cfg, grasp="matched")) == {(0.01, 0.005)}
     five = replace(unimanual_cfg, grasp="five_finger")
-    assert pad_torsion(five) == {0.002}
-    # The same grip with matched's pads: the fingers drag the stick instead of turning it
-    # (18 mm of tip travel at 4 Hz against 57 mm).
+    assert pad_torsion(five) == {(0.002, 0.0)}
+    # The same grip with matched's torsional brake: the fingers drag the stick more than they turn it
+    # (32 mm of tip travel at 4 Hz against 58 mm; 18 against 57 when the pads had rolling friction).
     braked = tmp_path / "braked.yaml"
     braked.write_text((CONF_DIR / "five_finger.yaml").read_text().replace("pad_torsion: 0.002", "pad_torsion: 0.01"))
     (free,) = check_finger_strokes(five, rates_hz=(4.0,), duration_s=2.0)
     (brake,) = check_finger_strokes(replace(five, grasp=str(braked)), rates_hz=(4.0,), duration_s=2.0)
-    assert free.tip_peak_to_peak_mm > 2.0 * brake.tip_peak_to_peak_mm
+    assert free.tip_peak_to_peak_mm > 1.5 * brake.tip_peak_to_peak_mm
 
 
 def test_finger_strokes_need_the_reactive_grasp(unimanual_cfg):

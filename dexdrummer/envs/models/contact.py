@@ -24,7 +24,8 @@ KIT_NO_STICK = dict(contype=KIT_BIT, conaffinity=ARM_BIT)
 # stick rolling out of the grip, stiff pads so it does not sink in. The torsional coefficient
 # (a length: the largest torque about the contact normal per newton) belongs to the grip, since
 # it is the pad's contact patch and it decides whether the stick can pivot in the fulcrum:
-# ``GraspSpec.pad_torsion`` replaces it on the stage (``set_grip_contacts``).
+# ``GraspSpec.pad_torsion`` replaces it on the stage (``set_grip_contacts``), and ``pad_rolling`` the
+# rolling one.
 GRIP = dict(condim=6, friction=(1.0, 0.01, 0.005), solref=(0.002, 1.0), solimp=(0.99, 0.999, 0.001, 0.5, 2))
 
 
@@ -35,17 +36,16 @@ def grip_solref(timestep: float) -> tuple[float, float]:
     return (2.0 * timestep, GRIP["solref"][1])
 
 
-def set_grip_contacts(geoms, timestep: float, torsion: float | None = None) -> None:
+def set_grip_contacts(geoms, timestep: float, torsion: float | None = None, rolling: float | None = None) -> None:
     """Gives the hand-stick geoms among ``geoms`` (MJCF elements, those built with ``GRIP``) the
-    stiffest pads for ``timestep`` and, when given, the grip's torsional friction (m). MuJoCo
-    takes the larger coefficient of the two geoms, so both the hand's and the stick's are set."""
+    stiffest pads for ``timestep`` and, when given, the grip's torsional and rolling friction (m).
+    MuJoCo takes the larger coefficient of the two geoms, so both the hand's and the stick's are set."""
     for geom in geoms:
         if geom.solref is None or tuple(geom.solref) != GRIP["solref"]:
             continue
         geom.solref = grip_solref(timestep)
-        if torsion is not None:
-            slide, _, rolling = geom.friction
-            geom.friction = (slide, torsion, rolling)
+        slide, spin, roll = geom.friction
+        geom.friction = (slide, spin if torsion is None else torsion, roll if rolling is None else rolling)
 
 
 # Drum heads (robot_specs.md section 4): about 4 ms of contact and a restitution near 0.6.
