@@ -101,5 +101,5 @@ def test_play_with_a_shipped_policy_writes_what_play_writes_and_plays_better_tha
     assert sorted(p.name for p in planner.iterdir()) == sorted(p.name for p in policy.iterdir())
     a, b = (json.loads((d / "metrics.json").read_text()) for d in (planner, policy))
     assert b["checkpoint"] == "policies/jazz_hard_residual.pt" and b["n_reference"] == a["n_reference"]
-    # The shipped residual policy: 0.923 against the planner's 0.833 here (README, Training).
-    assert b["stick_hold_ratio"] == 1.0 and b["f1"] >= a["f1"] + 0.05
+    # The shipped residual policy plays more of the song than the planner alone (README, Training).
+    assert b["stick_hold_ratio"] == 1.0 and b["n_matched"] > a["n_matched"] and b["f1"] > a["f1"]

@@ -60,7 +60,9 @@ def test_scripted_strokes_give_one_hit_per_strike(bimanual_env, piece):
     env.reset()
     task, physics = env.task, env.physics
     h = _hand_for(task, piece)
-    stroke = plan_stroke(task, physics, h, piece, lift=0.12, press=0.03)
+    # 2 cm through the surface: at 3 cm the stick, which rolls freely in the five-finger grip, comes back
+    # down 35-50 ms after the snare's and the floor tom's strikes for a second touch (0.25 m/s).
+    stroke = plan_stroke(task, physics, h, piece, lift=0.12, press=0.02)
     hold = task.hold_action().reshape(task.n_hands, -1)
     start = task.settled.qpos[task._arm_joint_qadr[h]]
     task.set_stick_kit_contact(physics, False)  # the ramp to the top may pass through a cymbal
@@ -102,7 +104,7 @@ def test_a_stick_resting_on_a_head_is_one_hit(bimanual_env):
 def _strike(env, hand, piece, strikes):
     """Scripted strokes on ``piece`` (strikes at 1.25, 1.75, ... s), then a second of holding."""
     task, physics = env.task, env.physics
-    stroke = plan_stroke(task, physics, hand, piece, lift=0.12, press=0.03)
+    stroke = plan_stroke(task, physics, hand, piece, lift=0.12, press=0.02)
     hold = task.hold_action().reshape(task.n_hands, -1)
     start = task.settled.qpos[task._arm_joint_qadr[hand]]
     task.set_stick_kit_contact(physics, False)
