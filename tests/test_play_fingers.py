@@ -16,7 +16,7 @@ def test_finger_strokes_play_the_exercise_with_a_still_arm(tmp_path):
     fingers = json.loads((tmp_path / "fingers" / "metrics.json").read_text())
     arm = json.loads((tmp_path / "arm" / "metrics.json").read_text())
     assert fingers["n_reference"] == 20 and fingers["f1"] >= 0.9 and fingers["stick_hold_ratio"] == 1.0
-    # The arm only holds its pose against the fingers' strokes: 0.09 of the arm-driven energy, measured
+    # The arm only holds its pose against the fingers' strokes: 0.11 of the arm-driven energy, measured
     # (issue 13 asks for a quarter at most).
     assert fingers["arm_energy"] <= 0.25 * arm["arm_energy"]
 
