@@ -1,10 +1,10 @@
-# Written by `dexdrummer grasp-synth n_starts=64 seed=1 top=16` (task unimanual_exercise, physics step 1 ms): the best of 16 candidates by trial score 106.2.
+# Written by `dexdrummer grasp-synth n_starts=64 seed=1 top=16` (task unimanual_exercise, physics step 1 ms): the best of 16 candidates by trial score 106.4.
 # Search: cost 0.004, start 61; gaps to the shaft (mm): {'thumb': -0.5, 'index': -0.5, 'middle': -0.5, 'ring': -0.5, 'little': -0.5};
 #   contacts along the stick from the fulcrum (mm, + toward the tip): {'thumb': 0.0, 'index': 8.0, 'middle': -29.8, 'ring': -55.3, 'little': -79.8};
 #   deepest link into the stick 0.5 mm.
-# Trials (grasp_trials.run_trials): settled fingers ['thumb', 'index', 'middle', 'ring'], settle move 0.36 mm;
-#   wrist strokes hold 0.993, drift 0.87 mm; finger strokes hold 0.973, drift 3.85 mm, tip 75.6 mm;
-#   finger contact fraction {'thumb': 0.98, 'index': 0.993, 'middle': 0.135, 'ring': 0.185, 'little': 0.015}.
+# Trials (grasp_trials.run_trials): settled fingers ['thumb', 'index', 'middle', 'ring'], settle move 0.6 mm;
+#   wrist strokes hold 0.998, drift 1.05 mm; finger strokes hold 0.97, drift 3.63 mm, tip 75.9 mm;
+#   finger contact fraction {'thumb': 0.99, 'index': 0.98, 'middle': 0.152, 'ring': 0.2, 'little': 0.018}.
 hand_qpos:            # rad, the DG-5F joints rj_dg_<finger>_<joint>
   "1_1": 0.8225
   "1_2": -0.7664

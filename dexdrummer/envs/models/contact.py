@@ -55,8 +55,12 @@ HEAD = dict(condim=3, friction=(0.6, 0.005, 0.0001), solref=(0.008, 0.16), solim
 CYMBAL = dict(condim=3, friction=(0.4, 0.005, 0.0001), solref=(0.006, 0.3), solimp=(0.95, 0.99, 0.001),
               priority=1)
 
-# Physics options of the recipe that held a stick through strikes.
-PHYSICS_OPTIONS = dict(timestep=0.001, integrator="implicitfast", cone="elliptic", noslip_iterations=5,
+# Physics options of the recipe that held a stick through strikes. One noslip iteration, not five:
+# on the five-finger grip noslip was 80 % of mj_step (the exercise played at 135 control steps/s
+# with 5, 252 with 1, 323 with 0), and 1 holds as 5 did (play-all held 1.0 on all 22, Hard F1
+# 0.86-1.0, arm strokes drift 8.2-9.5 mm against 8.3-9.5 mm, finger strokes 4.6-5.6 mm at 2 Hz),
+# where 0 let the arm strokes drift 10.7 mm and lose two of 38 strikes (DEVELOPERS.md).
+PHYSICS_OPTIONS = dict(timestep=0.001, integrator="implicitfast", cone="elliptic", noslip_iterations=1,
                        impratio=1)
 
 
