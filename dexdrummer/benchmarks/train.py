@@ -2,11 +2,13 @@
 
 The limit is the physics: PPO cannot produce frames faster than MuJoCo steps the model, so
 ``physics_limit_frames_per_s`` is the cores the workers use x the raw ``mj_step`` rate of the same
-model / its substeps, and ``train_over_physics_limit`` what training reaches of it (goal >= 0.5).
+model / its substeps (over the states the stage visits playing the plan), and
+``train_over_physics_limit`` what training reaches of it (goal >= 0.5).
 ``training_over_collection`` (training frames/s over collection alone, same envs and policy) says
 what the learner costs (goal >= 0.8); ``collect_over_bare_env`` (collection over a bare
-``ParallelEnv`` of the same layout and workers, no transforms, no policy) what the training env's
-transforms, the policy and the collector cost on top of stepping (goal >= 0.8).
+``ParallelEnv`` of the same layout and workers, each stage playing the plan with no rewards, noise,
+curriculum or policy) what the training env's transforms, the policy and the collector cost on top
+of stepping (goal >= 0.8).
 
 ``parent_us_per_frame_1024`` is the collecting process's cost per frame for a batch of 1024
 environments (the policy, the parent-side transforms and the collector's bookkeeping, on stand-in
@@ -21,61 +23,93 @@ from __future__ import annotations
 
 import time
 
+# curriculum_frames=0: the sticks meet the kit, as in all but a run's first 10k frames (with contact
+# off the steps are cheaper and say nothing about the rest of the run).
 DEFAULTS = ["preset=cpu", "task=unimanual_exercise", "song=exercise_120", "randomization=paper",
-            "agent.frames_per_batch=1024", "agent.minibatch_size=256"]
+            "agent.frames_per_batch=1024", "agent.minibatch_size=256", "agent.curriculum_frames=0"]
 BATCHES = 3
 PROJECTED_CORES = 64
 PARENT_BATCH = 1024
+RAW_FRAMES = 400  # control steps of the plan recorded for the raw replay (20 s of the exercise)
 
 
-def _raw_frames_per_s(task_cfg) -> float:
-    """Control steps per second of raw ``mj_step`` on one core, from the settled state."""
-    import mujoco
+def play_plan_env(task_cfg, arm_costs=None, seed: int = 0):
+    """One stage playing the planner's plan (``control=planner_only``: the policy's zero action is
+    the nominal command): what training steps, without its rewards, noise, curriculum or policy."""
+    from torchrl.envs import TransformedEnv
 
+    from dexdrummer.agents.residual import residual_for
     from dexdrummer.envs.torchrl_env import make_env
 
-    env = make_env(task_cfg, seed=0, transforms=False)
-    env.reset()
-    model, s = env.physics.model.ptr, env.task.settled
-    data = mujoco.MjData(model)
-    data.qpos[:], data.ctrl[:] = s.qpos, s.ctrl
-    mujoco.mj_forward(model, data)
-    steps = 100 * task_cfg.n_substeps
-    best = 0.0
-    for _ in range(3):  # the best of three: the machine is shared
-        t0 = time.perf_counter()
-        for _ in range(steps):
-            mujoco.mj_step(model, data)
-        best = max(best, steps / (time.perf_counter() - t0))
+    env = make_env(task_cfg, seed=seed, transforms=False)
+    env.reset()  # settles the grasp and plans the stick
+    return TransformedEnv(env, residual_for(env, "planner_only", arm_costs=arm_costs))
+
+
+def _raw_frames_per_s(task_cfg, arm_costs, frames: int) -> float:
+    """Control steps per second of raw ``mj_step`` on one core, over the states a stage visits
+    playing the plan: the MuJoCo state after each of ``frames`` control steps of a stage (through
+    episode ends), then replayed, ``n_substeps`` raw steps from each.
+
+    The states matter: on the five-finger grip a step's cost follows its contacts (measured: 115
+    control steps/s held still just after settling, 150-250 a few seconds later), so neither a held
+    pose nor a fixed state stands for what training simulates."""
+    import mujoco
+    import numpy as np
+
+    env = play_plan_env(task_cfg, arm_costs)
+    model, data = env.base_env.physics.model.ptr, env.base_env.physics.data.ptr
+    spec = mujoco.mjtState.mjSTATE_INTEGRATION
+    states = np.empty((frames, mujoco.mj_stateSize(model, spec)))
+    td = env.reset()
+    zero = env.action_spec.zero()
+    for i in range(frames):
+        td["action"] = zero
+        _, td = env.step_and_maybe_reset(td)
+        mujoco.mj_getState(model, data, states[i], spec)
+    replay, n_sub = mujoco.MjData(model), task_cfg.n_substeps
+    best = float("inf")
+    for _ in range(2):  # the better of two passes: the machine is shared
+        elapsed = 0.0
+        for state in states:
+            mujoco.mj_setState(model, replay, state, spec)
+            t0 = time.perf_counter()
+            for _ in range(n_sub):
+                mujoco.mj_step(model, replay)
+            elapsed += time.perf_counter() - t0
+        best = min(best, elapsed)
     env.close()
-    return best / task_cfg.n_substeps
+    return frames / best
 
 
-def _bare_frames_per_s(task_cfg, agent, frames: int) -> float:
-    """Frames/s of a bare ``ParallelEnv`` of the training layout (hold action, no policy)."""
+def _bare_frames_per_s(task_cfg, agent, arm_costs, frames: int) -> float:
+    """Frames/s of a bare ``ParallelEnv`` of the training layout: each stage plays the plan (the
+    zero action), with no rewards, noise, curriculum, normaliser or policy."""
     import functools
 
+    import torch
     from torchrl.envs import SerialEnv
 
-    from dexdrummer.envs.torchrl_env import SleepyParallelEnv, make_env
+    from dexdrummer.envs.keys import CONTACT_SWITCH_KEY
+    from dexdrummer.envs.torchrl_env import SleepyParallelEnv
 
     w, k = agent.num_workers, agent.envs_per_worker
-    bare = functools.partial(make_env, task_cfg, transforms=False)
+    bare = functools.partial(play_plan_env, task_cfg, arm_costs)
     worker = functools.partial(SerialEnv, k, bare) if k > 1 else bare
     env = SleepyParallelEnv(w, worker, mp_start_method="fork", num_threads=agent.collector_threads,
                             num_sub_threads=agent.worker_threads)
     try:
         env.set_seed(0)
         td = env.reset()
-        hold = make_env(task_cfg, transforms=False).hold_action()
-        action = hold.expand(env.action_spec.shape).clone()
+        td[CONTACT_SWITCH_KEY] = torch.ones(*env.batch_size, 1, dtype=torch.bool)  # as the collector's
+        zero = env.action_spec.zero()
         steps = max(frames // (w * k), 1)
         for _ in range(4):  # warm-up (and the sleepy parent's wait history)
-            td["action"] = action
+            td["action"] = zero
             _, td = env.step_and_maybe_reset(td)
         t0 = time.perf_counter()
         for _ in range(steps):
-            td["action"] = action
+            td["action"] = zero
             _, td = env.step_and_maybe_reset(td)
         return steps * w * k / (time.perf_counter() - t0)
     finally:
@@ -177,8 +211,9 @@ def run(overrides: list[str]) -> dict:
     frames = BATCHES * agent.frames_per_batch
     collect_fps, train_fps = frames / collect_s, frames / train_s
     parent_us = _parent_us_per_frame(env, actor)
-    bare_fps = _bare_frames_per_s(train_task, agent, agent.frames_per_batch)
-    raw = _raw_frames_per_s(train_task)
+    costs = arm_costs(cfg)
+    bare_fps = _bare_frames_per_s(train_task, agent, costs, agent.frames_per_batch)
+    raw = _raw_frames_per_s(train_task, costs, RAW_FRAMES)
     used = min(agent.num_workers, cores())
     limit = used * raw
     projected = min(PROJECTED_CORES * raw * collect_fps / limit, 1e6 / parent_us)

@@ -154,26 +154,51 @@ def make_env(cfg: Mapping[str, Any] | TaskConfig, seed: int | None = None, trans
 
 
 class SleepyParallelEnv(ParallelEnv):
-    """A ``ParallelEnv`` whose parent sleeps through most of the workers' step.
+    """A ``ParallelEnv`` whose parent sleeps while the workers step.
 
     In TorchRL's shared-buffer mode the parent spin-polls shared flags while the workers step, which
     takes a core of its own: on two cores two workers then scale barely past one. (The pipe mode
     blocks instead, but pickles every step's tensordict, which measured slower still.) Here the
-    parent first sleeps for most of the recent median wait, then lets TorchRL's spin catch the end.
+    parent checks the workers' done flags and sleeps between checks, then hands over to TorchRL's
+    own wait (which clears the flags and raises on a dead worker or a timeout).
+
+    Why a poll: sleeping through most of the recent median wait first (this class's earlier form)
+    overslept whenever a step came in faster than the median, and the workers sat idle for it: a
+    2 x 4 layout on two cores kept its workers busy 66-71 % of the time (190-245 frames/s of the
+    exercise). The poll's period is a tenth of the recent median wait, within 0.5-1 ms: each check
+    costs the parent about 30 us of a core the workers need (a 0.2 ms period took 14-19 % of one),
+    each period's end up to that long of the workers' time. Measured there: 2 x 4 workers busy
+    86-90 %, 270-330 frames/s at 1 ms (230-280 at 0.2-0.5 ms); 2 x 1 250-290 frames/s at 0.5-1 ms.
     """
 
-    _SLEEP_FRACTION = 0.95
+    _POLL_S = (5e-4, 1e-3)  # the poll period's bounds
+    _POLL_OF_WAIT = 1 / 10
     _HISTORY = 16
+    _HEALTH_EVERY_S = 1.0  # how often the wait looks for a dead worker
 
     def _wait_for_workers(self, workers_range):
-        waits = self.__dict__.setdefault("_recent_waits", [])
-        slept = self._SLEEP_FRACTION * float(np.median(waits)) if len(waits) >= 4 else 0.0
-        t0 = time.perf_counter()
-        if slept > 0:
-            time.sleep(slept)
+        flags = getattr(self, "_shm_done_flags", None)
+        if self._use_buffers and flags is not None:
+            waits = self.__dict__.setdefault("_recent_waits", [])
+            period = float(np.clip(self._POLL_OF_WAIT * np.median(waits), *self._POLL_S)) if waits else self._POLL_S[0]
+            index = self._worker_indices
+            waiting = list(workers_range)
+            start = time.monotonic()
+            check_health = start + self._HEALTH_EVERY_S
+            while waiting:
+                waiting = [i for i in waiting if not flags[index[i]]]
+                if not waiting:
+                    break
+                time.sleep(period)
+                now = time.monotonic()
+                if now > check_health:
+                    if now - start > self.BATCHED_PIPE_TIMEOUT or not all(
+                            self._workers[i].is_alive() for i in waiting):
+                        break  # TorchRL's wait says which worker died or that time ran out
+                    check_health = now + self._HEALTH_EVERY_S
+            waits.append(time.monotonic() - start)
+            del waits[: -self._HISTORY]
         super()._wait_for_workers(workers_range)
-        waits.append(time.perf_counter() - t0)
-        del waits[: -self._HISTORY]
 
 
 def make_parallel_env(cfg: Mapping[str, Any] | TaskConfig, num_workers: int, transforms: bool = True,
