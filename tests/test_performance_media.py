@@ -285,3 +285,16 @@ def test_jobs_write_their_performances_through_dexdrummer_performance_not_the_pl
     assert not offenders, offenders
     for module in ("agents/evaluate.py", "agents/ppo.py", "deploy/loop.py", "play.py"):
         assert "dexdrummer.performance" in (REPO / "dexdrummer" / module).read_text(), module
+
+
+def test_mujoco_renders_offscreen_whichever_module_imports_it_first():
+    """MuJoCo picks its GL backend on import: a module that imports it before ``dexdrummer.envs``
+    must still get EGL (a training run's last video once fell back to GLFW, with no display)."""
+    import os
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"}
+    code = "import dexdrummer.agents.ppo, os, sys; assert 'mujoco' in sys.modules; print(os.environ['MUJOCO_GL'])"
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "egl"
