@@ -203,8 +203,8 @@ def fig_arm_control(rows, path: Path) -> bool:
     stats = [_stats([r["f1"] for r in rows if r["control"] == c]) for c in CONTROLS]
     ax.bar(x, [s[0] for s in stats], 0.55, yerr=[s[1] for s in stats], capsize=4, color="#1f77b4", label="ours")
     for xi, s in zip(x, stats):
-        if s[2]:
-            ax.text(xi, 0.02, f"n={s[2]}", ha="center", fontsize=7, color="white")
+        if s[2]:  # inside the bar, or above its base where the bar is too short to hold it
+            ax.text(xi, 0.02, f"n={s[2]}", ha="center", fontsize=7, color="white" if s[0] > 0.08 else "#333333")
     for xi, s in zip(x, stats):
         if not s[2]:
             ax.text(xi, 0.05, "not run", ha="center", fontsize=8, color="#555555")

@@ -1,0 +1,3 @@
+- control=planner_only
+- seed=0
+- scale/residual=cpu

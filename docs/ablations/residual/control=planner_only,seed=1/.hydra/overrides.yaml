@@ -1,0 +1,3 @@
+- control=planner_only
+- seed=1
+- scale/residual=cpu

@@ -1,0 +1,3 @@
+- control=residual
+- seed=0
+- scale/residual=cpu

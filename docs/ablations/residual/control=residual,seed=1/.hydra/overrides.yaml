@@ -1,0 +1,3 @@
+- control=residual
+- seed=1
+- scale/residual=cpu

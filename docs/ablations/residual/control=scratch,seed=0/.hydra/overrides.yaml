@@ -1,0 +1,3 @@
+- control=scratch
+- seed=0
+- scale/residual=cpu

@@ -1,0 +1,3 @@
+- control=scratch
+- seed=1
+- scale/residual=cpu
