@@ -185,7 +185,8 @@ def run(overrides: list[str]) -> dict:
     agent = agent_config(cfg)
     train_task, _, noise = task_configs(cfg)
     torch.set_num_threads(agent.collector_threads)  # as ppo.train does
-    env = make_training_env(train_task, reward_config(cfg, agent), agent, arm_costs(cfg), noise, 0)
+    costs = arm_costs(cfg)
+    env = make_training_env(train_task, reward_config(cfg, agent), agent, costs, noise, 0)
     obs_dim, act_dim = env.observation_spec["observation"].shape[-1], env.action_spec.shape[-1]
     actor, critic = make_actor(obs_dim, act_dim, agent.cells), make_critic(obs_dim, agent.cells)
     learner = PPOLearner(actor, critic, agent)
@@ -211,7 +212,6 @@ def run(overrides: list[str]) -> dict:
     frames = BATCHES * agent.frames_per_batch
     collect_fps, train_fps = frames / collect_s, frames / train_s
     parent_us = _parent_us_per_frame(env, actor)
-    costs = arm_costs(cfg)
     bare_fps = _bare_frames_per_s(train_task, agent, costs, agent.frames_per_batch)
     raw = _raw_frames_per_s(train_task, costs, RAW_FRAMES)
     used = min(agent.num_workers, cores())
