@@ -39,18 +39,13 @@ def play(cfg) -> dict:
     """The whole job for a composed config; returns the metrics."""
     from omegaconf import OmegaConf
 
-    from dexdrummer.config import ConfigError
     from dexdrummer.envs.torchrl_env import make_env, task_config_from
     from dexdrummer.performance import media_settings, perform, performance_metrics, run_dir, write_performance
-    from dexdrummer.planning.actions import arm_costs, arm_plan_for, finger_loop, finger_params, open_loop
+    from dexdrummer.planning.actions import nominal_for, nominal_loop, planner_settings
 
     task_cfg = task_config_from(cfg)
-    costs = arm_costs(cfg)  # a bad planner, video or audio config fails here, before anything is written
+    planner = planner_settings(cfg)  # a bad planner, video or audio config fails here, before anything is written
     media = media_settings(cfg)
-    stroke = cfg.planner.get("stroke", "arm") if cfg.get("planner") is not None else "arm"
-    if stroke not in ("arm", "fingers"):
-        raise ConfigError(f"planner.stroke must be 'arm' or 'fingers', not {stroke!r}")
-    fingers = finger_params(cfg) if stroke == "fingers" else None
     warn_if_long(task_cfg)
     t0 = time.perf_counter()
     reward = OmegaConf.to_container(cfg.reward, resolve=True) if cfg.get("reward") is not None else None
@@ -67,10 +62,7 @@ def play(cfg) -> dict:
         log.warning("the planner leaves out %d of the %d hits (%.0f%%): F1 can reach at most %.2f",
                     task.hands_of_hits.n_dropped, len(task.score), 100 * task.hands_of_hits.n_dropped / len(task.score),
                     _best_f1(len(task.score), task.hands_of_hits.n_dropped))
-    if fingers is not None:
-        act = finger_loop(task, env.base_env.physics, fingers)
-    else:
-        act = open_loop(task, arm_plan_for(task, env.base_env.physics, costs))
+    act = nominal_loop(task, nominal_for(task, env.base_env.physics, planner))
     plan_s = time.perf_counter() - t0
     record = perform(env, act, video=media.recorder(out / "video.mp4"), progress=bool(cfg.get("progress", True)))
     metrics, match = performance_metrics(task, record)

@@ -1,5 +1,7 @@
 # The paper's Fig. 6: the exercise at 60..240 BPM, finger- vs arm-driven, and finger-driven without
-# the contact curriculum (agent.curriculum_frames=0).
+# the contact curriculum (agent.curriculum_frames=0). Finger-driven runs correct the planner's finger
+# strokes (planner.stroke=fingers: the arm still over the snare, the fingers strike) under the
+# arm-energy penalty; arm-driven ones correct its arm strokes, without the penalty (the paper's).
 #   dexdrummer sweep finger_vs_arm [scale=cpu|paper] [out=DIR]
 defaults:
   - config
@@ -11,6 +13,6 @@ progress: false
 ablation: finger_vs_arm
 logger: wandb
 conditions:                # what each value of `condition` sets
-  finger: {drive: finger}
-  arm: {drive: arm}
-  finger_no_curriculum: {drive: finger, agent: {curriculum_frames: 0}}
+  finger: {drive: finger, planner: {stroke: fingers}}
+  arm: {drive: arm, planner: {stroke: arm}}
+  finger_no_curriculum: {drive: finger, planner: {stroke: fingers}, agent: {curriculum_frames: 0}}

@@ -294,6 +294,22 @@ def test_each_ablation_takes_a_cpu_scale_within_150_minutes_and_the_papers(name)
     assert grid["cpu"][comparison] == grid["paper"][comparison]
 
 
+def test_finger_driven_runs_correct_finger_strokes_and_arm_driven_runs_arm_strokes():
+    from omegaconf import OmegaConf
+
+    from dexdrummer.agents.setup import agent_config
+    from dexdrummer.planning.actions import planner_settings
+
+    cfg = _composed("finger_vs_arm", "cpu")
+    seen = {}
+    for condition in cfg.conditions:
+        run = OmegaConf.merge(cfg, cfg.conditions[condition])
+        agent = agent_config(run)
+        seen[condition] = (agent.drive, planner_settings(run).stroke, agent.curriculum_frames)
+    assert seen == {"finger": ("finger", "fingers", 10_000), "arm": ("arm", "arm", 10_000),
+                    "finger_no_curriculum": ("finger", "fingers", 0)}
+
+
 def test_scale_is_checked_and_a_directory_keeps_its_scale(tmp_path):
     from dexdrummer.config import ConfigError
     from dexdrummer.sweep import launch

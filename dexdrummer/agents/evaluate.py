@@ -76,10 +76,9 @@ def run_eval(cfg, overrides_cfg=None) -> dict:
 
     from dexdrummer.agents.checkpoint import checkpoint_file, load_checkpoint
     from dexdrummer.agents.models import make_actor
-    from dexdrummer.agents.setup import agent_config, make_eval_env, reward_config, task_configs, vecnorm_of
+    from dexdrummer.agents.setup import agent_config, make_eval_env, planner_for, reward_config, task_configs, vecnorm_of
     from dexdrummer.config import ConfigError
     from dexdrummer.performance import media_settings, run_dir, write_performance
-    from dexdrummer.planning.actions import arm_costs
 
     if not cfg.get("checkpoint"):
         raise ConfigError("eval needs checkpoint=PATH (a run directory, a checkpoint or a policy file)")
@@ -94,7 +93,8 @@ def run_eval(cfg, overrides_cfg=None) -> dict:
     run_cfg = OmegaConf.merge(run_cfg, overrides_cfg)
     agent = agent_config(run_cfg)
     _, eval_task, _ = task_configs(run_cfg)
-    env = make_eval_env(eval_task, reward_config(run_cfg, agent), agent, arm_costs(run_cfg), int(run_cfg.get("seed", 0)))
+    env = make_eval_env(eval_task, reward_config(run_cfg, agent), agent, planner_for(run_cfg, agent, eval_task),
+                        int(run_cfg.get("seed", 0)))
     actor = make_actor(env.observation_spec["observation"].shape[-1], env.action_spec.shape[-1], agent.cells,
                        agent.init_log_std)
     try:

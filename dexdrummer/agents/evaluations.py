@@ -43,11 +43,11 @@ def eval_variation(cfg):
                            gain_scale=float(randomization.get("gain_scale", 0.0)), per="episode")
 
 
-def make_randomised_eval_env(cfg, eval_task, reward: dict, agent, costs, seed: int = 0):
+def make_randomised_eval_env(cfg, eval_task, reward: dict, agent, planner, seed: int = 0):
     """The evaluation stage with the friction and gain variations of ``eval_variation``."""
     from dexdrummer.agents.setup import make_eval_env
 
-    return make_eval_env(replace(eval_task, variation=eval_variation(cfg)), reward, agent, costs, seed)
+    return make_eval_env(replace(eval_task, variation=eval_variation(cfg)), reward, agent, planner, seed)
 
 
 def spread(values) -> dict:

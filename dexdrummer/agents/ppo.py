@@ -25,8 +25,8 @@ from dexdrummer.agents.evaluations import (Evaluator, eval_scalars, make_randomi
                                            score)
 from dexdrummer.agents.models import make_actor, make_critic
 from dexdrummer.agents.runs import StopOnSignal, TrainingInterrupted, run_of, truncate_to
-from dexdrummer.agents.setup import (agent_config, make_eval_env, make_training_env, reward_config, task_configs,
-                                     vecnorm_of)
+from dexdrummer.agents.setup import (agent_config, make_eval_env, make_training_env, planner_for, reward_config,
+                                     task_configs, vecnorm_of)
 from dexdrummer.config import ConfigError
 
 log = logging.getLogger(__name__)
@@ -221,7 +221,6 @@ def train(cfg, out: Path) -> dict:
     from tqdm import tqdm
 
     from dexdrummer.performance import media_settings
-    from dexdrummer.planning.actions import arm_costs
 
     set_composite_lp_aggregate(False).set()
     agent = agent_config(cfg)
@@ -229,7 +228,7 @@ def train(cfg, out: Path) -> dict:
         raise ConfigError(f"unknown logger {cfg.get('logger')!r} (loggers: {', '.join(LOGGERS)})")
     train_task, eval_task, noise_std = task_configs(cfg)
     reward = reward_config(cfg, agent)
-    costs = arm_costs(cfg)
+    planner = planner_for(cfg, agent, train_task)
     media = media_settings(cfg)  # the last evaluation's video and sound
     seed = int(cfg.get("seed", 0))
     torch.manual_seed(seed)
@@ -245,9 +244,9 @@ def train(cfg, out: Path) -> dict:
     # The collecting process's threads (see make_training_env): a ParallelEnv sets them when its
     # workers start; with one stage in this process they are set here.
     torch.set_num_threads(agent.collector_threads)
-    env = make_training_env(train_task, reward, agent, costs, noise_std, seed)
-    evaluator = Evaluator(make_eval_env(eval_task, reward, agent, costs, seed),
-                          make_randomised_eval_env(cfg, eval_task, reward, agent, costs, seed)
+    env = make_training_env(train_task, reward, agent, planner, noise_std, seed)
+    evaluator = Evaluator(make_eval_env(eval_task, reward, agent, planner, seed),
+                          make_randomised_eval_env(cfg, eval_task, reward, agent, planner, seed)
                           if agent.eval_episodes else None, agent)
     obs_dim = env.observation_spec["observation"].shape[-1]
     act_dim = env.action_spec.shape[-1]

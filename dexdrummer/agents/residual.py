@@ -9,10 +9,11 @@ values); the stage receives absolute joint targets:
   x policy value;
 - ``control=scratch``: the nominal replaced by the starting posture, with ``scratch_arm_scale``;
 - ``control=planner_only``: the policy's arm values ignored (what ``dexdrummer play`` does);
-- fingers (reactive grasp): settled grasp target + ``hand_scale`` rad x policy value. With the
+- fingers (reactive grasp): the planner's finger target at this step (the settled grasp, or with
+  ``planner.stroke=fingers`` the finger strokes) + ``hand_scale`` rad x policy value. With the
   fixed grasp the fingers hold the settled grasp and have no action dimensions.
 
-A zero policy output therefore plays the planner open loop and holds the grasp.
+A zero policy output therefore plays the planner open loop (``dexdrummer play``).
 """
 
 from __future__ import annotations
@@ -32,7 +33,9 @@ class ResidualAction(Transform):
     Args:
         nominal: (T, n_hands, 7) the arm commands per control step (the planner's, servo lead
             included), in radians.
-        start: (n_hands, 7) the starting arm posture; hand_targets: (n_hands, 20) the settled grasp.
+        start: (n_hands, 7) the starting arm posture.
+        hand_targets: (T, n_hands, 20) the planner's finger targets per control step (the reactive
+            grasp), or None (the fixed grasp: no finger actions).
         arm_range, hand_range: (n_hands, 7 | 20, 2) the servos' control ranges (for normalising).
     """
 
@@ -70,7 +73,8 @@ class ResidualAction(Transform):
         arm = (self._arm_base[k] + self._arm_gain * a[..., :7]).clamp(-1.0, 1.0)
         parts = [arm]
         if self.reactive:
-            parts.append((self._hand_base + self._hand_gain * a[..., 7:]).clamp(-1.0, 1.0))
+            h = min(self.step + 1, self._hand_base.shape[0] - 1)
+            parts.append((self._hand_base[h] + self._hand_gain * a[..., 7:]).clamp(-1.0, 1.0))
         td.set("action", torch.cat(parts, dim=-1).reshape(*td.batch_size, -1))
         self.step += 1
         return td
@@ -87,20 +91,26 @@ class ResidualAction(Transform):
 
 
 def residual_for(env, control: str = "residual", arm_scale: float = 0.1, scratch_arm_scale: float = 1.0,
-                 hand_scale: float = 0.2, arm_costs=None) -> ResidualAction:
-    """The ``ResidualAction`` of a stage env (a ``DrumEnv`` or a ``TransformedEnv`` over one):
-    plans its arms (``arm_costs``: an ``ArmCosts``) unless ``control`` needs no plan."""
-    from dexdrummer.planning.actions import arm_plan_for, servo_commands
+                 hand_scale: float = 0.2, planner=None) -> ResidualAction:
+    """The ``ResidualAction`` of a stage env (a ``DrumEnv`` or a ``TransformedEnv`` over one) on
+    the planner's nominal (``planner``: ``PlannerSettings``, by default arm strokes with
+    ``conf/planner``'s costs), unless ``control`` needs no plan."""
+    from dexdrummer.config import ConfigError
+    from dexdrummer.planning.actions import nominal_for
 
     base = env.base_env if hasattr(env, "base_env") else env
     task, physics = base.task, base.physics
     s = task.settled
     start = s.qpos[task._arm_joint_qadr]
-    if control == "scratch":
-        nominal = np.repeat(start[None], task.n_steps + 1, axis=0)
-    else:
-        plan = arm_plan_for(task, physics, arm_costs)
-        nominal = np.moveaxis(servo_commands(plan.q, plan.dt), 0, 1)  # (T, n_hands, 7)
     reactive = task.cfg.grasp_mode == "reactive"
-    return ResidualAction(nominal, start, s.hand_targets if reactive else None, task._arm_range,
+    if control == "scratch":
+        if planner is not None and planner.fingers is not None:
+            raise ConfigError("control=scratch has no planner to take finger strokes from: planner.stroke=fingers "
+                              "needs control=residual or planner_only")
+        arm = np.repeat(start[None], task.n_steps + 1, axis=0)
+        hand = np.repeat(s.hand_targets[None], task.n_steps + 1, axis=0)
+    else:
+        nominal = nominal_for(task, physics, planner)
+        arm, hand = nominal.arm, nominal.hand
+    return ResidualAction(arm, start, hand if reactive else None, task._arm_range,
                           task._hand_range if reactive else None, control, arm_scale, scratch_arm_scale, hand_scale)

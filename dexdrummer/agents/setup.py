@@ -202,9 +202,26 @@ def task_configs(cfg):
                          else 0.0)
 
 
-def make_agent_env(task_cfg, reward: dict, agent: AgentConfig, arm_costs=None, noise_std: float = 0.0,
+def planner_for(cfg, agent: AgentConfig, task_cfg):
+    """The ``PlannerSettings`` a run's residual action takes its nominal from; a stroke that
+    ``agent.control`` or the grasp (``task_cfg``'s) cannot take is a ``ConfigError`` before anything
+    starts."""
+    from dexdrummer.planning.actions import planner_settings
+
+    planner = planner_settings(cfg)
+    if planner.fingers is not None:
+        if agent.control == "scratch":
+            raise ConfigError("control=scratch has no planner to take finger strokes from: planner.stroke=fingers "
+                              "needs control=residual or planner_only")
+        if task_cfg.grasp_mode != "reactive":
+            raise ConfigError("planner.stroke=fingers needs the reactive grasp (grasp=reactive)")
+    return planner
+
+
+def make_agent_env(task_cfg, reward: dict, agent: AgentConfig, planner=None, noise_std: float = 0.0,
                    seed: int = 0):
-    """One stage with its rewards and the residual action (the policy's action space)."""
+    """One stage with its rewards and the residual action (the policy's action space) on the
+    planner's nominal (``planner``: ``PlannerSettings``; None: arm strokes, ``conf/planner``'s costs)."""
     from dexdrummer.agents.residual import residual_for
     from dexdrummer.envs.torchrl_env import make_env
     from dexdrummer.rewards import ObservationNoise
@@ -213,7 +230,7 @@ def make_agent_env(task_cfg, reward: dict, agent: AgentConfig, arm_costs=None, n
     env = make_env(task_cfg, seed=seed, reward=reward, observation_transforms=noise)
     env.reset()  # settles the grasp and plans the stick
     env.append_transform(residual_for(env, agent.control, agent.arm_scale, agent.scratch_arm_scale,
-                                      agent.hand_scale, arm_costs))
+                                      agent.hand_scale, planner))
     return env
 
 
@@ -224,14 +241,14 @@ def make_agent_env(task_cfg, reward: dict, agent: AgentConfig, arm_costs=None, n
 TRAINING_KEYS = ("observation", "reward")
 
 
-def make_worker_env(task_cfg, reward: dict, agent: AgentConfig, arm_costs=None, noise_std: float = 0.0,
+def make_worker_env(task_cfg, reward: dict, agent: AgentConfig, planner=None, noise_std: float = 0.0,
                     seed: int = 0):
     """One training stage as a worker steps it: ``make_agent_env`` giving out only what training reads."""
     from torchrl.envs import RemoveEmptySpecs, SelectTransform
 
     from dexdrummer.envs.keys import CONTACT_SWITCH_KEY
 
-    env = make_agent_env(task_cfg, reward, agent, arm_costs, noise_std, seed)
+    env = make_agent_env(task_cfg, reward, agent, planner, noise_std, seed)
     env.append_transform(SelectTransform(*TRAINING_KEYS, CONTACT_SWITCH_KEY))
     env.append_transform(RemoveEmptySpecs())  # the emptied "info" and "reward_terms"
     return env
@@ -244,7 +261,7 @@ def _serial_envs(factory, seeds: list[int]):
     return SerialEnv(len(seeds), factory, create_env_kwargs=[{"seed": s} for s in seeds])
 
 
-def make_training_env(task_cfg, reward: dict, agent: AgentConfig, arm_costs=None, noise_std: float = 0.0,
+def make_training_env(task_cfg, reward: dict, agent: AgentConfig, planner=None, noise_std: float = 0.0,
                       seed: int = 0):
     """``agent.num_envs`` stages, ``agent.envs_per_worker`` in each of ``agent.num_workers`` worker
     processes (in this process when there is one stage), with the contact curriculum (finger drive;
@@ -256,7 +273,7 @@ def make_training_env(task_cfg, reward: dict, agent: AgentConfig, arm_costs=None
     from dexdrummer.envs.torchrl_env import SleepyParallelEnv
     from dexdrummer.rewards import ContactCurriculum
 
-    factory = functools.partial(make_worker_env, task_cfg, reward, agent, arm_costs, noise_std)
+    factory = functools.partial(make_worker_env, task_cfg, reward, agent, planner, noise_std)
     w, k = agent.num_workers, agent.envs_per_worker
     if w * k == 1:
         env = factory(seed=seed)  # a TransformedEnv already
@@ -287,12 +304,12 @@ def make_training_env(task_cfg, reward: dict, agent: AgentConfig, arm_costs=None
     return env
 
 
-def make_eval_env(task_cfg, reward: dict, agent: AgentConfig, arm_costs=None, seed: int = 0):
+def make_eval_env(task_cfg, reward: dict, agent: AgentConfig, planner=None, seed: int = 0):
     """One stage as evaluation wants it: no randomisation, contact on, a normaliser to be loaded
     with (and frozen at) the training statistics."""
     from torchrl.envs import VecNormV2
 
-    env = make_agent_env(task_cfg, reward, agent, arm_costs, 0.0, seed)
+    env = make_agent_env(task_cfg, reward, agent, planner, 0.0, seed)
     # Frozen: evaluation normalises with the training statistics loaded into it and must not move them.
     env.append_transform(VecNormV2(in_keys=["observation"], decay=0.9999, reduce_batch_dims=True).freeze())
     return env

@@ -33,7 +33,7 @@ PARENT_BATCH = 1024
 RAW_FRAMES = 400  # control steps of the plan recorded for the raw replay (20 s of the exercise)
 
 
-def play_plan_env(task_cfg, arm_costs=None, seed: int = 0):
+def play_plan_env(task_cfg, planner=None, seed: int = 0):
     """One stage playing the planner's plan (``control=planner_only``: the policy's zero action is
     the nominal command): what training steps, without its rewards, noise, curriculum or policy."""
     from torchrl.envs import TransformedEnv
@@ -43,10 +43,10 @@ def play_plan_env(task_cfg, arm_costs=None, seed: int = 0):
 
     env = make_env(task_cfg, seed=seed, transforms=False)
     env.reset()  # settles the grasp and plans the stick
-    return TransformedEnv(env, residual_for(env, "planner_only", arm_costs=arm_costs))
+    return TransformedEnv(env, residual_for(env, "planner_only", planner=planner))
 
 
-def _raw_frames_per_s(task_cfg, arm_costs, frames: int) -> float:
+def _raw_frames_per_s(task_cfg, planner, frames: int) -> float:
     """Control steps per second of raw ``mj_step`` on one core, over the states a stage visits
     playing the plan: the MuJoCo state after each of ``frames`` control steps of a stage (through
     episode ends), then replayed, ``n_substeps`` raw steps from each.
@@ -57,7 +57,7 @@ def _raw_frames_per_s(task_cfg, arm_costs, frames: int) -> float:
     import mujoco
     import numpy as np
 
-    env = play_plan_env(task_cfg, arm_costs)
+    env = play_plan_env(task_cfg, planner)
     model, data = env.base_env.physics.model.ptr, env.base_env.physics.data.ptr
     spec = mujoco.mjtState.mjSTATE_INTEGRATION
     states = np.empty((frames, mujoco.mj_stateSize(model, spec)))
@@ -82,7 +82,7 @@ def _raw_frames_per_s(task_cfg, arm_costs, frames: int) -> float:
     return frames / best
 
 
-def _bare_frames_per_s(task_cfg, agent, arm_costs, frames: int) -> float:
+def _bare_frames_per_s(task_cfg, agent, planner, frames: int) -> float:
     """Frames/s of a bare ``ParallelEnv`` of the training layout: each stage plays the plan (the
     zero action), with no rewards, noise, curriculum, normaliser or policy."""
     import functools
@@ -94,7 +94,7 @@ def _bare_frames_per_s(task_cfg, agent, arm_costs, frames: int) -> float:
     from dexdrummer.envs.torchrl_env import SleepyParallelEnv
 
     w, k = agent.num_workers, agent.envs_per_worker
-    bare = functools.partial(play_plan_env, task_cfg, arm_costs)
+    bare = functools.partial(play_plan_env, task_cfg, planner)
     worker = functools.partial(SerialEnv, k, bare) if k > 1 else bare
     env = SleepyParallelEnv(w, worker, mp_start_method="fork", num_threads=agent.collector_threads,
                             num_sub_threads=agent.worker_threads)
@@ -176,17 +176,16 @@ def run(overrides: list[str]) -> dict:
 
     from dexdrummer.agents.models import make_actor, make_critic
     from dexdrummer.agents.ppo import PPOLearner
-    from dexdrummer.agents.setup import agent_config, cores, make_training_env, reward_config, task_configs
+    from dexdrummer.agents.setup import agent_config, cores, make_training_env, planner_for, reward_config, task_configs
     from dexdrummer.config import compose
-    from dexdrummer.planning.actions import arm_costs
 
     torch.manual_seed(0)
     cfg = compose([*DEFAULTS, *overrides])
     agent = agent_config(cfg)
     train_task, _, noise = task_configs(cfg)
     torch.set_num_threads(agent.collector_threads)  # as ppo.train does
-    costs = arm_costs(cfg)
-    env = make_training_env(train_task, reward_config(cfg, agent), agent, costs, noise, 0)
+    planner = planner_for(cfg, agent, train_task)
+    env = make_training_env(train_task, reward_config(cfg, agent), agent, planner, noise, 0)
     obs_dim, act_dim = env.observation_spec["observation"].shape[-1], env.action_spec.shape[-1]
     actor, critic = make_actor(obs_dim, act_dim, agent.cells), make_critic(obs_dim, agent.cells)
     learner = PPOLearner(actor, critic, agent)
@@ -212,8 +211,8 @@ def run(overrides: list[str]) -> dict:
     frames = BATCHES * agent.frames_per_batch
     collect_fps, train_fps = frames / collect_s, frames / train_s
     parent_us = _parent_us_per_frame(env, actor)
-    bare_fps = _bare_frames_per_s(train_task, agent, costs, agent.frames_per_batch)
-    raw = _raw_frames_per_s(train_task, costs, RAW_FRAMES)
+    bare_fps = _bare_frames_per_s(train_task, agent, planner, agent.frames_per_batch)
+    raw = _raw_frames_per_s(train_task, planner, RAW_FRAMES)
     used = min(agent.num_workers, cores())
     limit = used * raw
     projected = min(PROJECTED_CORES * raw * collect_fps / limit, 1e6 / parent_us)

@@ -131,7 +131,7 @@ def export_policy(checkpoint, path) -> Path:
     from dexdrummer.agents.checkpoint import load_checkpoint
     from dexdrummer.envs.task import observation_dims
     from dexdrummer.envs.torchrl_env import OBSERVATION_KEYS
-    from dexdrummer.planning.actions import arm_costs
+    from dexdrummer.planning.actions import arm_costs, planner_settings
 
     path = Path(path)
     for target in (path, meta_path(path)):
@@ -168,6 +168,8 @@ def export_policy(checkpoint, path) -> Path:
         # Enough to rebuild the stage (plan, grasp, kinematics) without hydra: TaskConfig.from_dict.
         "task_config": dataclasses.asdict(task_cfg),
         "planner_arm": dataclasses.asdict(arm_costs(run_cfg)),
+        # The nominal the residual corrects: arm strokes, or finger strokes with these parameters.
+        "planner_stroke": planner_settings(run_cfg).stroke,
         "seed": int(run_cfg.get("seed", 0)),
         "normaliser": {"decay": VECNORM_DECAY, "eps": VECNORM_EPS},
     }

@@ -93,11 +93,11 @@ class DeployStage:
     Built from the task config alone (the real robot's controller has no simulator state to read).
     """
 
-    def __init__(self, task_cfg, costs=None, seed: int = 0):
+    def __init__(self, task_cfg, planner=None, seed: int = 0):
         import mujoco
 
         from dexdrummer.envs.composer_env import make_composer_env
-        from dexdrummer.planning.actions import arm_plan_for, servo_commands
+        from dexdrummer.planning.actions import nominal_for
 
         self.env = make_composer_env(task_cfg, seed=seed)
         self.env.reset()  # settles the grasp, plans the stick
@@ -112,8 +112,7 @@ class DeployStage:
         s = task.settled
         self.start_arm = s.qpos[self._arm_qadr].copy()
         self.hand_targets = s.hand_targets.copy()
-        plan = arm_plan_for(task, physics, costs)
-        self.nominal = np.moveaxis(servo_commands(plan.q, plan.dt), 0, 1)  # (T, n_hands, 7)
+        self.nominal = nominal_for(task, physics, planner)  # the planner's joint targets per step
         # Kinematics on an MjData of its own.
         self._model = m.ptr
         self._data = mujoco.MjData(self._model)
@@ -162,14 +161,15 @@ class ResidualMap:
                               f"{', '.join(CONTROLS)})")
         self.n_hands = stage.n_hands
         self.reactive = agent.get("grasp_mode", stage.task.cfg.grasp_mode) == "reactive"
+        steps = len(stage.nominal.arm)
         if control == "scratch":
-            self.base = np.repeat(stage.start_arm[None], len(stage.nominal), axis=0)
+            self.base = np.repeat(stage.start_arm[None], steps, axis=0)
+            self.hand_base = np.repeat(stage.hand_targets[None], steps, axis=0)
             self.arm_scale = float(agent["scratch_arm_scale"])
         else:
-            self.base = stage.nominal
+            self.base, self.hand_base = stage.nominal.arm, stage.nominal.hand
             self.arm_scale = 0.0 if control == "planner_only" else float(agent["arm_scale"])
         self.hand_scale = float(agent["hand_scale"])
-        self.hand_targets = stage.hand_targets
         self.arm_range, self.hand_range = stage.arm_range, stage.hand_range
         self.per_hand = 7 + (20 if self.reactive else 0)
 
@@ -178,7 +178,7 @@ class ResidualMap:
         a = np.clip(np.asarray(action, dtype=np.float64).reshape(self.n_hands, self.per_hand), -1.0, 1.0)
         k = min(sent + 1, len(self.base) - 1)
         arm = np.clip(self.base[k] + self.arm_scale * a[:, :7], self.arm_range[..., 0], self.arm_range[..., 1])
-        hand = self.hand_targets.copy()
+        hand = self.hand_base[k].copy()
         if self.reactive:
             hand = np.clip(hand + self.hand_scale * a[:, 7:], self.hand_range[..., 0], self.hand_range[..., 1])
         return arm, hand
@@ -488,13 +488,12 @@ def deploy(own: Mapping[str, str], run_overrides=None, deploy_overrides: Sequenc
 
     from dexdrummer.agents.checkpoint import load_checkpoint
     from dexdrummer.agents.evaluate import checked_run_overrides
-    from dexdrummer.agents.setup import task_configs
+    from dexdrummer.agents.setup import agent_config, planner_for, task_configs
     from dexdrummer.config import ConfigError
     from dexdrummer.deploy.export import export_policy, load_policy
     from dexdrummer.deploy.robot import SimTwinRobot, TwinSettings
     from dexdrummer.deploy.tracker import StickTracker, TrackerConfig
     from dexdrummer.performance import performance_metrics, run_dir, write_performance
-    from dexdrummer.planning.actions import arm_costs
 
     twin_cfg = load_twin_config(deploy_overrides)
     robot_kind = own.get("robot", twin_cfg.get("robot", "sim_twin"))
@@ -513,7 +512,7 @@ def deploy(own: Mapping[str, str], run_overrides=None, deploy_overrides: Sequenc
     run_cfg = OmegaConf.create(state["config"])
     run_cfg = OmegaConf.merge(run_cfg, checked_run_overrides(run_cfg, run_overrides or OmegaConf.create({})))
     _, task_cfg, _ = task_configs(run_cfg)
-    costs = arm_costs(run_cfg)
+    planner = planner_for(run_cfg, agent_config(run_cfg), task_cfg)
     out = run_dir(own.get("out"), "deploy")
     policy_path = export_policy(state, out / "policy.pt")
     policy, meta = load_policy(policy_path)
@@ -521,7 +520,7 @@ def deploy(own: Mapping[str, str], run_overrides=None, deploy_overrides: Sequenc
         {"run": OmegaConf.to_container(run_cfg, resolve=True), "deploy": twin_cfg, "robot": robot_kind, "mode": mode,
          "checkpoint": str(own["checkpoint"])})))
     loop_cfg = LoopConfig.from_dict(twin_cfg.get("loop", {}), task_cfg.control_timestep)
-    stage = DeployStage(task_cfg, costs, seed=int(run_cfg.get("seed", 0)))
+    stage = DeployStage(task_cfg, planner, seed=int(run_cfg.get("seed", 0)))
     check_policy_fits(stage, meta)
     extra: dict = {}
     if mode == "open":

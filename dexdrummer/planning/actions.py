@@ -1,10 +1,14 @@
 """The planner's action functions for a task: the arm plan that carries each settled stick along
-the stick plan, the servo commands that follow it, and the open-loop and finger-stroke action
-functions that ``dexdrummer play`` (and residual control, deployment and the benchmarks) drive
-the stage with; with the planner's settings read from a composed config.
+the stick plan, the servo commands that follow it, the planner's ``Nominal`` joint targets
+(arm strokes, or finger strokes with the arm still) that ``dexdrummer play`` drives the stage with
+open loop and residual control and deployment correct; with the planner's settings read from a
+composed config.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -58,27 +62,55 @@ def servo_commands(q: np.ndarray, dt: float, lag_s: float | None = None) -> np.n
 
 def open_loop(task, arm_plan):
     """The action function of the planner alone: the plan's arm commands, the grasp held."""
-    import torch
-
-    commands = servo_commands(arm_plan.q, arm_plan.dt)
-    hold = task.hold_action().reshape(task.n_hands, -1)
-    last = commands.shape[1] - 1
-
-    def act(td, k: int):
-        action = hold.copy()
-        action[:, :7] = task.normalise_arm(commands[:, min(k, last)])
-        td["action"] = torch.as_tensor(action.reshape(-1), dtype=torch.float32)
-        return td
-
-    return act
+    return nominal_loop(task, arm_nominal(task, arm_plan))
 
 
-def finger_loop(task, physics, params):
-    """The action function of finger strokes alone (``planner.stroke=fingers``): each arm holds
-    its stick's settled tip ``params.lift`` above the one piece its hand plays, and the fingers
-    strike at the hand's hit times (``planning.finger_stroke``) around the settled grasp."""
-    import torch
+@dataclass(frozen=True)
+class Nominal:
+    """The planner's joint targets per control step, in radians: ``[k]`` is what the stage's
+    ``k``-th step plays (``[0]`` the starting posture)."""
 
+    arm: np.ndarray  # (T + 1, n_hands, 7) arm commands, the servo lead included
+    hand: np.ndarray  # (T + 1, n_hands, 20) finger targets: the settled grasp, or the finger strokes
+
+    def at(self, k: int) -> tuple[np.ndarray, np.ndarray]:
+        k = min(k, len(self.arm) - 1)
+        return self.arm[k], self.hand[k]
+
+
+@dataclass(frozen=True)
+class PlannerSettings:
+    """What the planner's nominal is made of (``conf/planner``): the arm optimiser's costs (an
+    ``ArmCosts``; None: its defaults) and, with ``planner.stroke=fingers``, the finger strokes'
+    ``FingerStrokeParams`` (the arm still above the piece, the fingers striking)."""
+
+    arm: Any = None
+    fingers: Any = None
+
+    @property
+    def stroke(self) -> str:
+        return "arm" if self.fingers is None else "fingers"
+
+
+def nominal_for(task, physics, planner: PlannerSettings | None = None) -> Nominal:
+    """The planner's ``Nominal`` for a settled task: the arm plan and the grasp held
+    (``planner.stroke=arm``), or the finger strokes (``planner.stroke=fingers``)."""
+    planner = planner or PlannerSettings()
+    if planner.fingers is not None:
+        return finger_nominal(task, physics, planner.fingers)
+    return arm_nominal(task, arm_plan_for(task, physics, planner.arm))
+
+
+def arm_nominal(task, arm_plan) -> Nominal:
+    """An ``ArmPlan``'s servo commands with the settled grasp held."""
+    arm = np.moveaxis(servo_commands(arm_plan.q, arm_plan.dt), 0, 1)  # (T + 1, n_hands, 7)
+    return Nominal(arm, np.repeat(task.settled.hand_targets[None], len(arm), axis=0))
+
+
+def finger_nominal(task, physics, params) -> Nominal:
+    """Finger strokes alone (``planner.stroke=fingers``): each arm moves over 0.3 s to hold its
+    stick's settled tip ``params.lift`` above the one piece its hand plays and stays there; the
+    fingers strike at the hand's hit times (``planning.finger_stroke``) around the settled grasp."""
     from dexdrummer.config import ConfigError
     from dexdrummer.envs.scripted import plan_stroke
     from dexdrummer.planning.finger_stroke import finger_offsets, score_profile
@@ -86,12 +118,11 @@ def finger_loop(task, physics, params):
     if task.cfg.grasp_mode != "reactive":
         raise ConfigError("planner.stroke=fingers needs the reactive grasp (grasp=reactive)")
     hand_of = np.asarray(task.hands_of_hits.hand_of_hit)
-    hold = task.hold_action().reshape(task.n_hands, -1)
     dt, n = task.cfg.control_timestep, task.n_steps
-    t = np.arange(1, n + 1) * dt + params.lead_s
-    arm = np.zeros((task.n_hands, 7))
-    fingers = np.repeat(task.settled.hand_targets[:, None], n, axis=1)
+    t = np.arange(n + 1) * dt + params.lead_s
     start = task.settled.qpos[task._arm_joint_qadr]
+    top = start.copy()
+    hand = np.repeat(task.settled.hand_targets[None], n + 1, axis=0)
     for h in range(task.n_hands):
         mine = [hit for hit, owner in zip(task.score.hits, hand_of) if owner == h]
         pieces = sorted({hit.piece for hit in mine})
@@ -99,22 +130,47 @@ def finger_loop(task, physics, params):
             raise ConfigError(f"planner.stroke=fingers plays one piece per hand; the {('right', 'left')[h]} hand "
                               f"has {', '.join(pieces)}")
         if not pieces:
-            arm[h] = start[h]
             continue
-        arm[h] = plan_stroke(task, physics, h, pieces[0], lift=params.lift, press=0.0).q_top
+        top[h] = plan_stroke(task, physics, h, pieces[0], lift=params.lift, press=0.0).q_top
         profile = score_profile(t, np.array([hit.time_s for hit in mine]), params.max_stroke_s)
-        fingers[h] += finger_offsets(profile, params)
+        hand[:, h] += finger_offsets(profile, params)
     ramp = max(int(round(0.3 / dt)), 1)  # the lead-in brings the arm over the piece
+    a = np.minimum(np.arange(n + 1) / ramp, 1.0)[:, None, None]
+    return Nominal(start[None] + a * (top - start)[None], hand)
+
+
+def nominal_loop(task, nominal: Nominal):
+    """The action function that plays a ``Nominal`` open loop (what ``dexdrummer play`` does)."""
+    import torch
+
+    hold = task.hold_action().reshape(task.n_hands, -1)
 
     def act(td, k: int):
+        arm, hand = nominal.at(k)
         action = hold.copy()
-        a = min(k / ramp, 1.0)
-        action[:, :7] = task.normalise_arm(start + a * (arm - start))
-        action[:, 7:] = task.normalise_hand(fingers[:, min(k, n) - 1])
+        action[:, :7] = task.normalise_arm(arm)
+        if action.shape[1] > 7:  # the reactive grasp's finger targets
+            action[:, 7:] = task.normalise_hand(hand)
         td["action"] = torch.as_tensor(action.reshape(-1), dtype=torch.float32)
         return td
 
     return act
+
+
+def finger_loop(task, physics, params):
+    """The action function of finger strokes alone (``planner.stroke=fingers``, ``finger_nominal``)."""
+    return nominal_loop(task, finger_nominal(task, physics, params))
+
+
+def planner_settings(cfg) -> PlannerSettings:
+    """``PlannerSettings`` from a composed config's ``planner`` (a bad one is a ``ConfigError``)."""
+    from dexdrummer.config import ConfigError
+
+    planner = cfg.get("planner")
+    stroke = planner.get("stroke", "arm") if planner is not None else "arm"
+    if stroke not in ("arm", "fingers"):
+        raise ConfigError(f"planner.stroke must be 'arm' or 'fingers', not {stroke!r}")
+    return PlannerSettings(arm_costs(cfg), finger_params(cfg) if stroke == "fingers" else None)
 
 
 def finger_params(cfg):

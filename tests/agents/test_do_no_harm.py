@@ -103,14 +103,13 @@ def stage():
     """The smoke stage's evaluation envs and a fresh policy for them."""
     from dexdrummer.agents.evaluations import make_randomised_eval_env
     from dexdrummer.agents.models import make_actor
-    from dexdrummer.agents.setup import agent_config, make_eval_env, reward_config, task_configs
+    from dexdrummer.agents.setup import agent_config, make_eval_env, planner_for, reward_config, task_configs
     from dexdrummer.config import compose
-    from dexdrummer.planning.actions import arm_costs
 
     cfg = compose([*TINY[:1], "segment.duration_s=1.0", "randomization=paper", "agent.eval_episodes=3"])
     agent = agent_config(cfg)
     _, eval_task, _ = task_configs(cfg)
-    reward, costs = reward_config(cfg, agent), arm_costs(cfg)
+    reward, costs = reward_config(cfg, agent), planner_for(cfg, agent, eval_task)
     env = make_eval_env(eval_task, reward, agent, costs)
     randomised = make_randomised_eval_env(cfg, eval_task, reward, agent, costs)
     torch.manual_seed(0)

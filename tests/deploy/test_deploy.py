@@ -88,16 +88,17 @@ def test_the_exported_policy_gives_the_actors_actions_on_the_same_observations(c
     from dexdrummer.agents.setup import (
         agent_config,
         make_eval_env,
+        planner_for,
         reward_config,
         task_configs,
         vecnorm_of,
     )
-    from dexdrummer.planning.actions import arm_costs
 
     state = load_checkpoint(checkpoint)
     cfg = OmegaConf.create(state["config"])
     agent = agent_config(cfg)
-    env = make_eval_env(task_configs(cfg)[1], reward_config(cfg, agent), agent, arm_costs(cfg))
+    task_cfg = task_configs(cfg)[1]
+    env = make_eval_env(task_cfg, reward_config(cfg, agent), agent, planner_for(cfg, agent, task_cfg))
     vecnorm = vecnorm_of(env)
     vecnorm.load_state_dict(state["vecnorm"])
     vecnorm.freeze()
