@@ -17,12 +17,16 @@ cells: [512, 512, 512]
 init_log_std: -2.0        # the arm residual's: exp(-2) = 0.14, x arm_scale = 0.014 rad
 finger_init_log_std: -5.0 # the fingers' (reactive grasp); null: init_log_std
 lr: 3.0e-4
-lr_schedule: constant     # constant, or linear / cosine from lr to lr_end over total_frames
+lr_schedule: constant     # constant; linear / cosine from lr to lr_end over total_frames; adaptive: the
+                          # policy's lr divided / multiplied by 1.5 after a minibatch step that leaves its KL
+                          # above 2 x / below 0.5 x target_kl (rsl_rl's rule), the value network's kept at lr
 lr_end: 0.0
-target_kl: 0.02           # stop a batch's minibatch steps once one's approximate KL passes this; null: never
-                          # (with finger_init_log_std -5 a tiny std makes a small step a large KL: without
-                          # the limit jazz_hard's KL reached 100-280 a batch and F1 fell to 0.53; with it, one
-                          # or two steps a batch and never below the planner. The paper's behaviour: null)
+lr_bounds: [1.0e-7, 1.0e-3]  # where lr_schedule=adaptive keeps the policy's lr
+target_kl: 0.02           # constant, linear, cosine: the policy stops for the rest of a batch once a
+                          # minibatch's approximate KL passes this (the value network keeps learning);
+                          # adaptive: the KL the lr is steered to; null: no limit. With finger_init_log_std -5
+                          # a tiny std makes a small step a large KL: without the limit jazz_hard's KL reached
+                          # 100-280 a batch and F1 fell to 0.53; with it, one step a batch. The paper's: null
 critic_warmup_frames: 4096 # batches that start before this many frames train the value network alone
                           # (its explained variance on the first batch: 0.05; 0.6 after it). 0: none
 clip_epsilon: 0.2

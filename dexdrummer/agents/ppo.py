@@ -31,6 +31,9 @@ from dexdrummer.config import ConfigError
 
 log = logging.getLogger(__name__)
 LOGGERS = ("csv", "wandb", "tensorboard")
+# lr_schedule=adaptive: the policy's learning rate is divided (multiplied) by this after a minibatch
+# step that leaves its KL above twice (below half) agent.target_kl, as rsl_rl's PPO does.
+ADAPTIVE_LR_FACTOR = 1.5
 
 
 def make_loggers(kind: str, out: Path, exp_name: str, group: str, config: dict, wandb_args: dict | None = None):
@@ -135,7 +138,10 @@ class PPOLearner:
         self.loss = ClipPPOLoss(actor, critic, clip_epsilon=agent.clip_epsilon, entropy_coeff=agent.entropy_coef,
                                 critic_coeff=agent.critic_coef, normalize_advantage=True)
         self.advantage = GAE(gamma=agent.gamma, lmbda=agent.gae_lambda, value_network=critic, average_gae=False)
-        self.optim = torch.optim.Adam(self.loss.parameters(), lr=agent.lr)
+        # Two parameter groups: with lr_schedule=adaptive the policy's learning rate follows its KL
+        # while the value network's stays at agent.lr (one shared rate starved the critic).
+        self.optim = torch.optim.Adam([{"params": list(actor.parameters())}, {"params": list(critic.parameters())}],
+                                      lr=agent.lr)
         self.buffer = ReplayBuffer(storage=LazyTensorStorage(agent.frames_per_batch, device=self.device),
                                    sampler=SamplerWithoutReplacement(), batch_size=agent.minibatch_size)
         self.updates_per_epoch = max(agent.frames_per_batch // agent.minibatch_size, 1)
@@ -154,25 +160,33 @@ class PPOLearner:
     def learn(self, batch, frames: int = 0, total: int = 1) -> dict[str, float]:
         """Updates on one collected batch, the run having trained ``frames`` of ``total`` before it.
 
-        The learning rate follows ``agent.lr_schedule``. Before ``agent.critic_warmup_frames`` only
-        the value network learns (the critic's loss alone: a fresh critic's advantages are noise,
-        and the policy starts as the planner). With ``agent.target_kl``, the batch's remaining
-        minibatch steps are skipped once a minibatch's approximate KL between the collecting policy
-        and the current one exceeds it (that minibatch's step included: the check comes before it).
+        The learning rate follows ``agent.lr_schedule``; with ``adaptive`` the policy's is scaled
+        by ``ADAPTIVE_LR_FACTOR`` after each minibatch step whose KL (``policy_kl``: the collecting
+        policy to the current one) leaves [target_kl / 2, 2 target_kl], within ``agent.lr_bounds``
+        (rsl_rl's rule), and the value network's stays at ``agent.lr``. Before
+        ``agent.critic_warmup_frames`` only the value network learns (a fresh critic's advantages
+        are noise, and the policy starts as the planner). Otherwise, with ``agent.target_kl`` and a
+        non-adaptive schedule, the policy stops for the rest of the batch once a minibatch's
+        approximate KL exceeds it (the check comes before that minibatch's step); the value network
+        takes every minibatch step either way.
 
-        Returns the means over the steps taken of the losses, ``kl_approx`` and ``clip_fraction``,
-        the critic's ``explained_variance`` on the fresh batch (the first epoch's minibatches,
-        before the critic learned from them), ``kl_max``, the ``steps`` taken, ``kl_stopped``
-        (1.0 when the KL limit ended the batch), ``policy_updated`` and ``lr``."""
+        Returns the means over the policy's steps of ``loss_objective``, ``loss_entropy``,
+        ``kl_approx`` and ``clip_fraction``, over all steps of ``loss_critic``; the critic's
+        ``explained_variance`` on the fresh batch (the first epoch's minibatches, before the critic
+        learned from them); ``kl_max``; ``kl_batch``, the KL from the collecting policy to the
+        updated one over the whole batch (what the batch moved the policy); the ``steps`` and
+        ``policy_steps`` taken, ``kl_stopped`` (1.0 when the KL limit stopped the policy),
+        ``policy_updated`` and ``lr`` (the policy's, after the batch)."""
         # Threads: the workers wait while the learner updates (the collection is synchronous), so
         # the learner takes learner_threads (default: every core) for its minibatches and gives the
         # collecting process its collector_threads back afterwards.
         from dexdrummer.agents.setup import cores
 
         agent = self.agent
-        lr = agent.lr_at(frames, total)
-        for group in self.optim.param_groups:
-            group["lr"] = lr
+        policy_group, critic_group = self.optim.param_groups
+        adaptive = agent.lr_schedule == "adaptive"
+        if not adaptive:
+            policy_group["lr"] = critic_group["lr"] = agent.lr_at(frames, total)
         update_policy = frames >= agent.critic_warmup_frames
         collecting = torch.get_num_threads()
         torch.set_num_threads(agent.learner_threads or cores())
@@ -182,34 +196,65 @@ class PPOLearner:
                 self.advantage(batch)
             self.buffer.empty()
             self.buffer.extend(batch.reshape(-1))
-            logged = ("loss_objective", "loss_critic", "loss_entropy", "kl_approx", "clip_fraction")
-            rows, fresh_ev, stopped = [], [], False
+            policy_terms = ("loss_objective", "loss_entropy", "kl_approx", "clip_fraction")
+            policy_rows, critic_losses, fresh_ev, stopped = [], [], [], False
             for epoch in range(agent.epochs):
                 for _ in range(self.updates_per_epoch):
-                    terms = self.loss(self.buffer.sample())
+                    minibatch = self.buffer.sample()
+                    terms = self.loss(minibatch)
                     if epoch == 0 and "explained_variance" in terms.keys():
                         fresh_ev.append(terms["explained_variance"].detach().reshape(()))
-                    if update_policy and agent.target_kl is not None and terms["kl_approx"] > agent.target_kl:
+                    if (update_policy and not stopped and not adaptive and agent.target_kl is not None
+                            and terms["kl_approx"] > agent.target_kl):
                         stopped = True
-                        break
+                    step_policy = update_policy and not stopped
                     total_loss = terms["loss_critic"]
-                    if update_policy:
+                    if step_policy:
                         total_loss = total_loss + terms["loss_objective"] + terms["loss_entropy"]
                     self.optim.zero_grad()
                     total_loss.backward()
+                    if not step_policy:
+                        for p in policy_group["params"]:
+                            p.grad = None  # Adam skips them: no step, no moment update
                     torch.nn.utils.clip_grad_norm_(self.loss.parameters(), agent.max_grad_norm)
                     self.optim.step()
-                    rows.append(torch.stack([terms[k].detach().reshape(()).float() for k in logged]))
-                if stopped:
-                    break
+                    critic_losses.append(terms["loss_critic"].detach().reshape(()).float())
+                    if step_policy:
+                        policy_rows.append(torch.stack([terms[k].detach().reshape(()).float() for k in policy_terms]))
+                        if adaptive:
+                            policy_group["lr"] = self._adapted_lr(policy_group["lr"], policy_kl(self.train_actor,
+                                                                                                minibatch))
             self._push()
-            stats = dict(zip(logged, torch.stack(rows).mean(0).tolist())) if rows else dict.fromkeys(logged, 0.0)
-            stats["kl_max"] = float(torch.stack(rows)[:, 3].max()) if rows else 0.0
+            stats = (dict(zip(policy_terms, torch.stack(policy_rows).mean(0).tolist())) if policy_rows
+                     else dict.fromkeys(policy_terms, 0.0))
+            stats["loss_critic"] = float(torch.stack(critic_losses).mean())
+            stats["kl_max"] = float(torch.stack(policy_rows)[:, 2].max()) if policy_rows else 0.0
+            stats["kl_batch"] = policy_kl(self.train_actor, batch.reshape(-1)) if policy_rows else 0.0
             stats["explained_variance"] = float(torch.stack(fresh_ev).mean()) if fresh_ev else float("nan")
-            stats.update(steps=float(len(rows)), kl_stopped=float(stopped), policy_updated=float(update_policy), lr=lr)
+            stats.update(steps=float(len(critic_losses)), policy_steps=float(len(policy_rows)),
+                         kl_stopped=float(stopped), policy_updated=float(update_policy), lr=float(policy_group["lr"]))
             return stats
         finally:
             torch.set_num_threads(collecting)
+
+    def _adapted_lr(self, lr: float, kl: float) -> float:
+        low, high = self.agent.lr_bounds
+        if kl > 2.0 * self.agent.target_kl:
+            return max(lr / ADAPTIVE_LR_FACTOR, low)
+        if kl < 0.5 * self.agent.target_kl:
+            return min(lr * ADAPTIVE_LR_FACTOR, high)
+        return lr
+
+
+def policy_kl(actor, td) -> float:
+    """The mean KL from the policy that collected ``td`` (its ``loc`` and ``scale``) to ``actor``:
+    the closed form between the Gaussians before the tanh, summed over the action dimensions."""
+    with torch.no_grad():
+        new = actor.get_dist_params(td.select("observation").clone())
+        loc, scale = new["loc"], new["scale"]
+        old_loc, old_scale = td["loc"], td["scale"]
+        kl = (torch.log(scale / old_scale) + (old_scale ** 2 + (old_loc - loc) ** 2) / (2 * scale ** 2) - 0.5)
+        return float(kl.sum(-1).mean())
 
 
 def train(cfg, out: Path) -> dict:

@@ -90,12 +90,24 @@ class ResidualAction(Transform):
         return input_spec
 
 
+def check_nominal(control: str, planner, grasp_mode: str) -> None:
+    """A ``ConfigError`` for a planner stroke that ``control`` or the grasp cannot take."""
+    from dexdrummer.config import ConfigError
+
+    if planner is None or planner.fingers is None:
+        return
+    if control == "scratch":
+        raise ConfigError("control=scratch has no planner to take finger strokes from: planner.stroke=fingers "
+                          "needs control=residual or planner_only")
+    if grasp_mode != "reactive":
+        raise ConfigError("planner.stroke=fingers needs the reactive grasp (grasp=reactive)")
+
+
 def residual_for(env, control: str = "residual", arm_scale: float = 0.1, scratch_arm_scale: float = 1.0,
                  hand_scale: float = 0.2, planner=None) -> ResidualAction:
     """The ``ResidualAction`` of a stage env (a ``DrumEnv`` or a ``TransformedEnv`` over one) on
     the planner's nominal (``planner``: ``PlannerSettings``, by default arm strokes with
     ``conf/planner``'s costs), unless ``control`` needs no plan."""
-    from dexdrummer.config import ConfigError
     from dexdrummer.planning.actions import nominal_for
 
     base = env.base_env if hasattr(env, "base_env") else env
@@ -103,10 +115,8 @@ def residual_for(env, control: str = "residual", arm_scale: float = 0.1, scratch
     s = task.settled
     start = s.qpos[task._arm_joint_qadr]
     reactive = task.cfg.grasp_mode == "reactive"
+    check_nominal(control, planner, task.cfg.grasp_mode)
     if control == "scratch":
-        if planner is not None and planner.fingers is not None:
-            raise ConfigError("control=scratch has no planner to take finger strokes from: planner.stroke=fingers "
-                              "needs control=residual or planner_only")
         arm = np.repeat(start[None], task.n_steps + 1, axis=0)
         hand = np.repeat(s.hand_targets[None], task.n_steps + 1, axis=0)
     else:

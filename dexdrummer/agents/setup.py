@@ -16,7 +16,7 @@ from typing import Any
 from dexdrummer.config import ConfigError, typed
 
 DRIVES = ("finger", "arm")
-LR_SCHEDULES = ("constant", "linear", "cosine")
+LR_SCHEDULES = ("constant", "linear", "cosine", "adaptive")
 
 
 @dataclass(frozen=True)
@@ -35,6 +35,7 @@ class AgentConfig:
     lr: float = 3e-4
     lr_schedule: str = "constant"
     lr_end: float = 0.0
+    lr_bounds: tuple[float, float] = (1e-7, 1e-3)
     target_kl: float | None = 0.02
     critic_warmup_frames: int = 4096
     clip_epsilon: float = 0.2
@@ -98,6 +99,12 @@ class AgentConfig:
             problems.append(f"lr_schedule must be one of {', '.join(LR_SCHEDULES)}, not {self.lr_schedule!r}")
         if not 0 <= self.lr_end <= self.lr:
             problems.append(f"lr_end must be in [0, lr], not {self.lr_end}")
+        low, high = (*self.lr_bounds, None, None)[:2]
+        if len(self.lr_bounds) != 2 or not 0 < low <= high or (self.lr_schedule == "adaptive" and not low <= self.lr <= high):
+            problems.append(f"lr_bounds must be [low, high] with 0 < low <= high (and lr within them for "
+                            f"lr_schedule=adaptive), not {list(self.lr_bounds)}")
+        if self.lr_schedule == "adaptive" and self.target_kl is None:
+            problems.append("lr_schedule=adaptive steers the policy's KL to target_kl: give one")
         if self.target_kl is not None and self.target_kl <= 0:
             problems.append(f"target_kl must be positive (null: no limit), not {self.target_kl}")
         if self.critic_warmup_frames < 0 or self.eval_episodes < 0:
@@ -135,10 +142,11 @@ class AgentConfig:
 
     def lr_at(self, frames: int, total: int) -> float:
         """The learning rate of the batch that starts after ``frames`` of a ``total``-frame run:
-        ``lr`` throughout (``constant``), or annealed from ``lr`` to ``lr_end`` over the run."""
+        ``lr`` throughout (``constant``; ``adaptive`` starts there), or annealed from ``lr`` to
+        ``lr_end`` over the run."""
         import math
 
-        if self.lr_schedule == "constant":
+        if self.lr_schedule in ("constant", "adaptive"):
             return self.lr
         done = min(max(frames / max(total, 1), 0.0), 1.0)
         left = 1.0 - done if self.lr_schedule == "linear" else 0.5 * (1.0 + math.cos(math.pi * done))
@@ -206,15 +214,11 @@ def planner_for(cfg, agent: AgentConfig, task_cfg):
     """The ``PlannerSettings`` a run's residual action takes its nominal from; a stroke that
     ``agent.control`` or the grasp (``task_cfg``'s) cannot take is a ``ConfigError`` before anything
     starts."""
+    from dexdrummer.agents.residual import check_nominal
     from dexdrummer.planning.actions import planner_settings
 
     planner = planner_settings(cfg)
-    if planner.fingers is not None:
-        if agent.control == "scratch":
-            raise ConfigError("control=scratch has no planner to take finger strokes from: planner.stroke=fingers "
-                              "needs control=residual or planner_only")
-        if task_cfg.grasp_mode != "reactive":
-            raise ConfigError("planner.stroke=fingers needs the reactive grasp (grasp=reactive)")
+    check_nominal(agent.control, planner, task_cfg.grasp_mode)
     return planner
 
 

@@ -168,7 +168,7 @@ def export_policy(checkpoint, path) -> Path:
         # Enough to rebuild the stage (plan, grasp, kinematics) without hydra: TaskConfig.from_dict.
         "task_config": dataclasses.asdict(task_cfg),
         "planner_arm": dataclasses.asdict(arm_costs(run_cfg)),
-        # The nominal the residual corrects: arm strokes, or finger strokes with these parameters.
+        # The nominal the residual corrects: "arm" strokes, or "fingers" (the run config's planner.fingers).
         "planner_stroke": planner_settings(run_cfg).stroke,
         "seed": int(run_cfg.get("seed", 0)),
         "normaliser": {"decay": VECNORM_DECAY, "eps": VECNORM_EPS},

@@ -200,19 +200,46 @@ def _kl_to_collecting(actor, data) -> float:
     return float((td["action_log_prob"] - new).mean())
 
 
+def _value_error(critic, data) -> float:
+    td = data.reshape(-1).clone()
+    with torch.no_grad():
+        return float(((critic(td)["state_value"] - td["value_target"]) ** 2).mean())
+
+
 @pytest.mark.slow
-def test_the_kl_limit_stops_a_batchs_updates(batch):
+def test_the_kl_limit_stops_the_policy_and_the_critic_keeps_learning(batch):
     data = batch[-1]
     free, free_actor, _ = _learner(batch, lr=0.01, epochs=8, target_kl="null")
     stats = free.learn(data.clone())
-    assert stats["steps"] == 16 and stats["kl_stopped"] == 0.0  # 8 epochs x 2 minibatches
-    limited, limited_actor, _ = _learner(batch, lr=0.01, epochs=8, target_kl=0.02)
-    stats = limited.learn(data.clone())
-    # Stopped before the 16 steps, at the first minibatch that measured more than the target (its
-    # step not taken): every step taken started within it.
-    assert stats["kl_stopped"] == 1.0 and 1 <= stats["steps"] < 16
+    assert stats["steps"] == stats["policy_steps"] == 16 and stats["kl_stopped"] == 0.0  # 8 epochs x 2 minibatches
+    limited, limited_actor, limited_critic = _learner(batch, lr=0.01, epochs=8, target_kl=0.02)
+    fresh = data.clone()
+    stats = limited.learn(fresh)
+    # The policy stopped at the first minibatch that measured more than the target (its step not
+    # taken): every policy step taken started within it. The value network took all 16 steps.
+    assert stats["kl_stopped"] == 1.0 and 1 <= stats["policy_steps"] < 16 and stats["steps"] == 16
     assert stats["kl_max"] <= 0.02
     assert _kl_to_collecting(limited_actor, data) < _kl_to_collecting(free_actor, data)
+    # kl_batch is what the batch moved the policy, measured after it: past the limit, as the
+    # stopping minibatch measured.
+    assert stats["kl_batch"] > 0.02
+    _, _, untrained_critic = _learner(batch)
+    assert _value_error(limited_critic, fresh) < 0.5 * _value_error(untrained_critic, fresh)
+
+
+@pytest.mark.slow
+def test_the_adaptive_learning_rate_follows_the_policys_kl(batch):
+    data = batch[-1]
+    rates = {}
+    for target in (1e-6, 10.0):
+        learner, _, _ = _learner(batch, lr=0.0001, lr_schedule="adaptive", target_kl=target)
+        stats = learner.learn(data.clone())
+        policy, critic = learner.optim.param_groups
+        assert stats["policy_steps"] == stats["steps"] and stats["kl_stopped"] == 0.0  # no early stop
+        assert stats["lr"] == policy["lr"] and critic["lr"] == 0.0001  # the value network keeps its rate
+        rates[target] = stats["lr"]
+    # 2 epochs x 2 minibatches, each step's KL far above (below) the target: 1.5x down (up) each time.
+    assert rates[1e-6] == pytest.approx(0.0001 / 1.5 ** 4) and rates[10.0] == pytest.approx(0.0001 * 1.5 ** 4)
 
 
 @pytest.mark.slow
@@ -222,7 +249,7 @@ def test_the_critic_warm_up_leaves_the_policy_alone(batch):
     before_actor = {k: v.clone() for k, v in actor.state_dict().items()}
     before_critic = {k: v.clone() for k, v in critic.state_dict().items()}
     stats = learner.learn(data.clone(), frames=64, total=1024)  # 64 frames trained: still warming up
-    assert stats["policy_updated"] == 0.0 and stats["steps"] == 4
+    assert stats["policy_updated"] == 0.0 and stats["steps"] == 4 and stats["policy_steps"] == 0
     assert all(torch.equal(before_actor[k], v) for k, v in actor.state_dict().items())
     assert not all(torch.equal(before_critic[k], v) for k, v in critic.state_dict().items())
     stats = learner.learn(data.clone(), frames=128, total=1024)  # warm-up over: the policy learns
@@ -273,7 +300,9 @@ def test_arm_and_fingers_start_with_their_own_exploration():
 
 @pytest.mark.parametrize("args, message", [
     (["train", "agent.target_kl=-1"], "target_kl must be positive"),
-    (["train", "agent.lr_schedule=step"], "lr_schedule must be one of constant, linear, cosine"),
+    (["train", "agent.lr_schedule=step"], "lr_schedule must be one of constant, linear, cosine, adaptive"),
+    (["train", "agent.lr_schedule=adaptive", "agent.target_kl=null"], "adaptive steers the policy's KL to target_kl"),
+    (["train", "agent.lr_schedule=adaptive", "agent.lr_bounds=[0.1,1.0]"], "lr_bounds must be"),
     (["train", "agent.lr_end=1"], "lr_end must be in [0, lr]"),
     (["train", "agent.critic_warmup_frames=-5"], "critic_warmup_frames and eval_episodes must be >= 0"),
     (["export-policy", "checkpoint=x", "out=y.pt", "format=zip"], "format must be torchscript or checkpoint"),
