@@ -17,9 +17,12 @@ cells: [512, 512, 512]
 init_log_std: -2.0        # the arm residual's: exp(-2) = 0.14, x arm_scale = 0.014 rad
 finger_init_log_std: -5.0 # the fingers' (reactive grasp); null: init_log_std
 lr: 3.0e-4
-lr_schedule: constant     # constant; linear / cosine from lr to lr_end over total_frames; adaptive: the
-                          # policy's lr divided / multiplied by 1.5 after a minibatch step that leaves its KL
-                          # above 2 x / below 0.5 x target_kl (rsl_rl's rule), the value network's kept at lr
+lr_schedule: adaptive     # adaptive: the policy's lr divided / multiplied by 1.5 after a minibatch step that
+                          # leaves its KL above 2 x / below 0.5 x target_kl (rsl_rl's rule), the value network's
+                          # kept at lr; constant (the paper's); linear / cosine from lr to lr_end over total_frames.
+                          # With the fingers' tiny std one step at 3e-4 moved the policy 3.5-11 nats a batch
+                          # (kl_batch) and a residual run drifted into dropping the stick; adaptive held
+                          # 0.02-0.04 at lr 1.5e-6-1.8e-5 and played 1.0 from 41k frames, no drops (DEVELOPERS)
 lr_end: 0.0
 lr_bounds: [1.0e-7, 1.0e-3]  # where lr_schedule=adaptive keeps the policy's lr
 target_kl: 0.02           # constant, linear, cosine: the policy stops for the rest of a batch once a
