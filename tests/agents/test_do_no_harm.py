@@ -209,10 +209,10 @@ def _value_error(critic, data) -> float:
 @pytest.mark.slow
 def test_the_kl_limit_stops_the_policy_and_the_critic_keeps_learning(batch):
     data = batch[-1]
-    free, free_actor, _ = _learner(batch, lr=0.01, epochs=8, target_kl="null")
+    free, free_actor, _ = _learner(batch, lr=0.01, epochs=8, target_kl="null", lr_schedule="constant")
     stats = free.learn(data.clone())
     assert stats["steps"] == stats["policy_steps"] == 16 and stats["kl_stopped"] == 0.0  # 8 epochs x 2 minibatches
-    limited, limited_actor, limited_critic = _learner(batch, lr=0.01, epochs=8, target_kl=0.02)
+    limited, limited_actor, limited_critic = _learner(batch, lr=0.01, epochs=8, target_kl=0.02, lr_schedule="constant")
     fresh = data.clone()
     stats = limited.learn(fresh)
     # The policy stopped at the first minibatch that measured more than the target (its step not

@@ -34,8 +34,10 @@ SMOKE = ["train", "preset=smoke", "task=unimanual_two_drum", "song=ccdd", "segme
          "agent.eval_every_frames=128", "agent.checkpoint_every_frames=128", "progress=false"]
 # The loop tests share two cores with whatever else runs: a tick of the twin (render, track, step)
 # takes ~20 ms of the 50 ms period, and a busy machine may stretch one past it. The overrun stop
-# itself is tested with an injected slow tick; elsewhere a stretched tick should not end the test.
-RELAXED = LoopConfig(overrun_factor=4.0)
+# itself is tested with an injected slow tick; elsewhere a stretched tick should not end the test
+# (at 4 periods a niced test run beside a two-worker training run stopped the closed loop).
+OVERRUN_FACTOR = 40.0
+RELAXED = LoopConfig(overrun_factor=OVERRUN_FACTOR)
 
 
 @pytest.fixture(scope="module")
@@ -212,7 +214,7 @@ def test_built_observations_match_the_simulators_on_a_clean_twin(exported, task_
 def deployed(checkpoint, tmp_path_factory):
     out = tmp_path_factory.mktemp("deployed") / "closed"
     assert main(["deploy", f"checkpoint={checkpoint}", "mode=closed", "latency_ms=20", "noise_std=0.005",
-                 "deploy.loop.overrun_factor=4", f"out={out}"]) == 0
+                 f"deploy.loop.overrun_factor={OVERRUN_FACTOR}", f"out={out}"]) == 0
     return out
 
 
