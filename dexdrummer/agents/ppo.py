@@ -139,7 +139,8 @@ class PPOLearner:
                                 critic_coeff=agent.critic_coef, normalize_advantage=True)
         self.advantage = GAE(gamma=agent.gamma, lmbda=agent.gae_lambda, value_network=critic, average_gae=False)
         # Two parameter groups: with lr_schedule=adaptive the policy's learning rate follows its KL
-        # while the value network's stays at agent.lr (one shared rate starved the critic).
+        # (1.5e-6-1.8e-5 measured with the fingers' tiny std) while the value network's stays at
+        # agent.lr, which a shared rate would have dragged down with it.
         self.optim = torch.optim.Adam([{"params": list(actor.parameters())}, {"params": list(critic.parameters())}],
                                       lr=agent.lr)
         self.buffer = ReplayBuffer(storage=LazyTensorStorage(agent.frames_per_batch, device=self.device),

@@ -1,8 +1,7 @@
 """The planner's action functions for a task: the arm plan that carries each settled stick along
-the stick plan, the servo commands that follow it, the planner's ``Nominal`` joint targets
-(arm strokes, or finger strokes with the arm still) that ``dexdrummer play`` drives the stage with
-open loop and residual control and deployment correct; with the planner's settings read from a
-composed config.
+the stick plan, the servo commands that follow it, and the planner's ``Nominal`` joint targets
+(arm strokes, or finger strokes with the arm still), which ``dexdrummer play`` plays open loop and
+residual control and deployment correct; with the planner's settings read from a composed config.
 """
 
 from __future__ import annotations
