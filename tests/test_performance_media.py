@@ -298,3 +298,17 @@ def test_mujoco_renders_offscreen_whichever_module_imports_it_first():
     code = "import dexdrummer.agents.ppo, os, sys; assert 'mujoco' in sys.modules; print(os.environ['MUJOCO_GL'])"
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "egl"
+
+
+def test_the_hold_ratio_counts_the_steps_an_early_end_left_unplayed():
+    from dexdrummer.performance.record import hold_ratio
+
+    held = np.ones((100, 2), dtype=bool)
+    assert hold_ratio(held, 100) == 1.0
+    # The right hand's stick dropped at step 10 and the episode ended there (terminate_on_drop):
+    # the 90 steps not played count as the end left them, the left hand holding, the right not.
+    early = held[:10].copy()
+    early[9, 0] = False
+    assert hold_ratio(early, 100) == pytest.approx((19 + 90) / 200)
+    assert hold_ratio(held[:40], 100) == 1.0  # ended early but held (a truncation): still held
+    assert hold_ratio(np.zeros((0, 2), dtype=bool), 100) == 0.0

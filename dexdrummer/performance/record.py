@@ -57,6 +57,18 @@ def perform(env, act, video=None, progress: bool = True) -> dict:
             "arm_speed_ratio": np.array(speed), "reward_terms": terms, "video": stats}
 
 
+def hold_ratio(held: np.ndarray, n_steps: int) -> float:
+    """The share of the performance's ``n_steps`` x hands with the stick held, from the ``held``
+    flags of the steps played. An episode that ended early (a dropped stick, with
+    ``task.terminate_on_drop``) counts each hand as it was at the end for the steps not played: a
+    stick dropped 2 s into a 60 s song holds about 0.03 of it, not the 1.0 of the steps before."""
+    if not len(held):
+        return 0.0
+    held = np.asarray(held, dtype=bool).reshape(len(held), -1)
+    left = max(n_steps - len(held), 0)
+    return float((held.sum() + left * held[-1].sum()) / ((len(held) + left) * held.shape[1]))
+
+
 def performance_metrics(task, record: dict) -> tuple[dict, object]:
     """Scores a recorded performance against the task's score: the metrics and the match."""
     from dexdrummer.music.metrics import match_hits
@@ -66,7 +78,9 @@ def performance_metrics(task, record: dict) -> tuple[dict, object]:
     mean_over = lambda key, limit: float((record[key] > limit).mean()) if len(record[key]) else 0.0  # noqa: E731
     return {
         "song": task.score.name, "task": task.cfg.name, "n_hands": task.n_hands, **match.to_dict(),
-        "stick_hold_ratio": mean("held"), "stick_tip_trajectory_error_m": mean("tip_error"),
+        "stick_hold_ratio": hold_ratio(record["held"], task.n_steps),
+        "played_fraction": len(record["held"]) / max(task.n_steps, 1),
+        "stick_tip_trajectory_error_m": mean("tip_error"),
         "arm_energy": mean("energy"), "n_matched": len(match.matches),
         # the arms' peak joint speed over the Panda's velocity limits, and the share of control steps above 1
         "max_arm_speed_ratio": float(record["arm_speed_ratio"].max()) if len(record["arm_speed_ratio"]) else 0.0,
