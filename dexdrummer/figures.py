@@ -178,6 +178,13 @@ def fig_finger_vs_arm(rows, path: Path) -> bool:
             colour, style = styles[c]
             ax.errorbar(bpms, [s[0] * scale for s in stats], yerr=[s[1] * scale for s in stats], fmt=style,
                         color=colour, capsize=3, markersize=4, label=c.replace("_", " "))
+            planner = [[r["planner_only_f1"] for r in sub if _song(r["song"]).tempo_bpm == b
+                        and r.get("planner_only_f1") is not None] for b in bpms]
+            if metric == "f1" and c != "finger_no_curriculum" and all(planner):
+                # What learning started from: the planner alone on the same stroke (the finger
+                # conditions share the finger strokes).
+                ax.plot(bpms, [sum(p) / len(p) for p in planner], ":", marker="_", markersize=12, color=colour,
+                        alpha=0.7, label=f"{c} strokes, planner alone")
         ax.set_xlabel("BPM")
         ax.set_ylabel(label)
         ax.set_xlim(50, 250)
@@ -186,6 +193,7 @@ def fig_finger_vs_arm(rows, path: Path) -> bool:
         if metric == "f1":
             ax.set_ylim(-0.02, 1.05)
     axes[0].legend(fontsize=7)
+    axes[1].legend(fontsize=6, loc="lower right")
     fig.suptitle("Finger- vs arm-driven on the exercise (the paper's Fig. 6); error bars: sd over seeds", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=90)
