@@ -250,9 +250,10 @@ def test_only_a_child_of_the_sweep_watches_it(monkeypatch):
 
 # Measured on this two-core machine (README, "Sweeps and the report"): training frames/s, and the
 # minutes a run spends outside training (start-up, evaluations, the last evaluation's video). The
-# two-drum rate is the residual sweep's (160-190 frames/s, 48 min for its four runs); the others are
-# from before the stage's one noslip iteration and so on the safe side.
-MEASURED_FRAMES_PER_S = {"bimanual_song": 85, "unimanual_exercise": 112, "unimanual_two_drum": 160}
+# two-drum rate is the residual sweep's (160-190 frames/s, 48 min for its four runs), the exercise's
+# the finger_vs_arm sweep's (194 frames/s, 71 min for 24 runs); the bimanual one is from before the
+# stage's one noslip iteration and so on the safe side.
+MEASURED_FRAMES_PER_S = {"bimanual_song": 85, "unimanual_exercise": 190, "unimanual_two_drum": 160}
 MEASURED_OVERHEAD_MIN = {"bimanual_song": 2.0, "unimanual_exercise": 0.75, "unimanual_two_drum": 1.0}
 
 

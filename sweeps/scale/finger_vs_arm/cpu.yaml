@@ -3,6 +3,7 @@
 # no-curriculum exception sits, and two tempi between) x 3 conditions x 2 seeds = 24 runs of 28672
 # frames (14 batches of 2048), 688k frames, about 102 min at the exercise's measured 112 frames/s
 # (`bench train`), plus about 0.75 min a run for start-up, evaluations and the video: about 120 min.
+# Ran (2026-12-16) in 71 min: 194 frames/s on average, 2.9 min a run.
 # Every condition gets the same tempi, frames and seeds; the contact curriculum keeps its 10,000
 # frames, so finger_no_curriculum differs from finger in that alone.
 defaults:

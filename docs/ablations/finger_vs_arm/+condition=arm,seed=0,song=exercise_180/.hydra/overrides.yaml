@@ -1,0 +1,4 @@
+- song=exercise_180
+- +condition=arm
+- seed=0
+- scale/finger_vs_arm=cpu

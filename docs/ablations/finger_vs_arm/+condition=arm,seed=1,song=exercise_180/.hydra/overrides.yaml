@@ -1,0 +1,4 @@
+- song=exercise_180
+- +condition=arm
+- seed=1
+- scale/finger_vs_arm=cpu

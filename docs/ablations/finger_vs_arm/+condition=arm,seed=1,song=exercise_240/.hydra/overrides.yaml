@@ -1,0 +1,4 @@
+- song=exercise_240
+- +condition=arm
+- seed=1
+- scale/finger_vs_arm=cpu

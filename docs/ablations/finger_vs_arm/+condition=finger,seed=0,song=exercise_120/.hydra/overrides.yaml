@@ -1,0 +1,4 @@
+- song=exercise_120
+- +condition=finger
+- seed=0
+- scale/finger_vs_arm=cpu

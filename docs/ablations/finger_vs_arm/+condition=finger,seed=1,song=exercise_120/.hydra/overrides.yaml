@@ -1,0 +1,4 @@
+- song=exercise_120
+- +condition=finger
+- seed=1
+- scale/finger_vs_arm=cpu

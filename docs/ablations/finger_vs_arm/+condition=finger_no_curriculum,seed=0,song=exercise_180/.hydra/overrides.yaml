@@ -1,0 +1,4 @@
+- song=exercise_180
+- +condition=finger_no_curriculum
+- seed=0
+- scale/finger_vs_arm=cpu

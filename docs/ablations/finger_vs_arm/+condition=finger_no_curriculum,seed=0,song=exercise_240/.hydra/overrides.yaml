@@ -1,0 +1,4 @@
+- song=exercise_240
+- +condition=finger_no_curriculum
+- seed=0
+- scale/finger_vs_arm=cpu

@@ -1,0 +1,4 @@
+- song=exercise_60
+- +condition=finger_no_curriculum
+- seed=1
+- scale/finger_vs_arm=cpu
