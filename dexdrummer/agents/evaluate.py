@@ -96,7 +96,7 @@ def run_eval(cfg, overrides_cfg=None) -> dict:
     env = make_eval_env(eval_task, reward_config(run_cfg, agent), agent, planner_for(run_cfg, agent, eval_task),
                         int(run_cfg.get("seed", 0)))
     actor = make_actor(env.observation_spec["observation"].shape[-1], env.action_spec.shape[-1], agent.cells,
-                       agent.init_log_std)
+                       agent.init_log_std, agent.action_groups(eval_task.n_hands, eval_task.grasp_mode == "reactive"))
     try:
         actor.load_state_dict(state["actor"])
     except RuntimeError as exc:

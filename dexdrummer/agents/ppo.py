@@ -129,6 +129,8 @@ class PPOLearner:
         from torchrl.objectives import ClipPPOLoss
         from torchrl.objectives.value import GAE
 
+        from dexdrummer.agents.models import policy_groups
+
         self.agent = agent
         self.device = torch.device(agent.learner_device)
         self.actor, self.critic = actor, critic  # the collection's (CPU) networks
@@ -138,11 +140,15 @@ class PPOLearner:
         self.loss = ClipPPOLoss(actor, critic, clip_epsilon=agent.clip_epsilon, entropy_coeff=agent.entropy_coef,
                                 critic_coeff=agent.critic_coef, normalize_advantage=True)
         self.advantage = GAE(gamma=agent.gamma, lmbda=agent.gae_lambda, value_network=critic, average_gae=False)
-        # Two parameter groups: with lr_schedule=adaptive the policy's learning rate follows its KL
-        # (1.5e-6-1.8e-5 measured with the fingers' tiny std) while the value network's stays at
-        # agent.lr, which a shared rate would have dragged down with it.
-        self.optim = torch.optim.Adam([{"params": list(actor.parameters())}, {"params": list(critic.parameters())}],
-                                      lr=agent.lr)
+        # A parameter group per policy network (one, or the arm's and the fingers' with
+        # agent.finger_policy=separate) and one for the value network: with lr_schedule=adaptive each
+        # policy group's learning rate follows the KL of its own action dimensions (the fingers'
+        # tiny std would set a shared one: 1e-7-9e-6 on the full kit) while the value network's
+        # stays at agent.lr, which a shared rate would have dragged down with it.
+        groups = policy_groups(actor)
+        self.group_dims = [dims for _, dims in groups.values()]
+        self.optim = torch.optim.Adam([{"params": params, "name": name} for name, (params, _) in groups.items()]
+                                      + [{"params": list(critic.parameters()), "name": "critic"}], lr=agent.lr)
         self.buffer = ReplayBuffer(storage=LazyTensorStorage(agent.frames_per_batch, device=self.device),
                                    sampler=SamplerWithoutReplacement(), batch_size=agent.minibatch_size)
         self.updates_per_epoch = max(agent.frames_per_batch // agent.minibatch_size, 1)
@@ -161,10 +167,11 @@ class PPOLearner:
     def learn(self, batch, frames: int = 0, total: int = 1) -> dict[str, float]:
         """Updates on one collected batch, the run having trained ``frames`` of ``total`` before it.
 
-        The learning rate follows ``agent.lr_schedule``; with ``adaptive`` the policy's is scaled
-        by ``ADAPTIVE_LR_FACTOR`` after each minibatch step whose KL (``policy_kl``: the collecting
-        policy to the current one) leaves [target_kl / 2, 2 target_kl], within ``agent.lr_bounds``
-        (rsl_rl's rule), and the value network's stays at ``agent.lr``. Before
+        The learning rate follows ``agent.lr_schedule``; with ``adaptive`` each policy network's
+        (one, or the arm's and the fingers' with ``agent.finger_policy=separate``) is scaled by
+        ``ADAPTIVE_LR_FACTOR`` after each minibatch step whose KL over its action dimensions
+        (``policy_kl``: the collecting policy to the current one) leaves [target_kl / 2, 2 target_kl],
+        within ``agent.lr_bounds`` (rsl_rl's rule), and the value network's stays at ``agent.lr``. Before
         ``agent.critic_warmup_frames`` only the value network learns (a fresh critic's advantages
         are noise, and the policy starts as the planner). Otherwise, with ``agent.target_kl`` and a
         non-adaptive schedule, the policy stops for the rest of the batch once a minibatch's
@@ -177,17 +184,19 @@ class PPOLearner:
         learned from them); ``kl_max``; ``kl_batch``, the KL from the collecting policy to the
         updated one over the whole batch (what the batch moved the policy); the ``steps`` and
         ``policy_steps`` taken, ``kl_stopped`` (1.0 when the KL limit stopped the policy),
-        ``policy_updated`` and ``lr`` (the policy's, after the batch)."""
+        ``policy_updated`` and ``lr`` (the policy's after the batch; split, the arm's, and
+        ``lr_fingers`` the fingers')."""
         # Threads: the workers wait while the learner updates (the collection is synchronous), so
         # the learner takes learner_threads (default: every core) for its minibatches and gives the
         # collecting process its collector_threads back afterwards.
         from dexdrummer.agents.setup import cores
 
         agent = self.agent
-        policy_group, critic_group = self.optim.param_groups
+        *policy_groups, critic_group = self.optim.param_groups
         adaptive = agent.lr_schedule == "adaptive"
         if not adaptive:
-            policy_group["lr"] = critic_group["lr"] = agent.lr_at(frames, total)
+            for group in self.optim.param_groups:
+                group["lr"] = agent.lr_at(frames, total)
         update_policy = frames >= agent.critic_warmup_frames
         collecting = torch.get_num_threads()
         torch.set_num_threads(agent.learner_threads or cores())
@@ -215,16 +224,18 @@ class PPOLearner:
                     self.optim.zero_grad()
                     total_loss.backward()
                     if not step_policy:
-                        for p in policy_group["params"]:
-                            p.grad = None  # Adam skips them: no step, no moment update
+                        for group in policy_groups:
+                            for p in group["params"]:
+                                p.grad = None  # Adam skips them: no step, no moment update
                     torch.nn.utils.clip_grad_norm_(self.loss.parameters(), agent.max_grad_norm)
                     self.optim.step()
                     critic_losses.append(terms["loss_critic"].detach().reshape(()).float())
                     if step_policy:
                         policy_rows.append(torch.stack([terms[k].detach().reshape(()).float() for k in policy_terms]))
                         if adaptive:
-                            policy_group["lr"] = self._adapted_lr(policy_group["lr"], policy_kl(self.train_actor,
-                                                                                                minibatch))
+                            kls = policy_kl(self.train_actor, minibatch, self.group_dims)
+                            for group, kl in zip(policy_groups, kls):
+                                group["lr"] = self._adapted_lr(group["lr"], kl)
             self._push()
             stats = (dict(zip(policy_terms, torch.stack(policy_rows).mean(0).tolist())) if policy_rows
                      else dict.fromkeys(policy_terms, 0.0))
@@ -233,7 +244,9 @@ class PPOLearner:
             stats["kl_batch"] = policy_kl(self.train_actor, batch.reshape(-1)) if policy_rows else 0.0
             stats["explained_variance"] = float(torch.stack(fresh_ev).mean()) if fresh_ev else float("nan")
             stats.update(steps=float(len(critic_losses)), policy_steps=float(len(policy_rows)),
-                         kl_stopped=float(stopped), policy_updated=float(update_policy), lr=float(policy_group["lr"]))
+                         kl_stopped=float(stopped), policy_updated=float(update_policy), lr=float(policy_groups[0]["lr"]))
+            for group in policy_groups[1:]:  # lr is the first group's (the arm's, split)
+                stats[f"lr_{group['name']}"] = float(group["lr"])
             return stats
         finally:
             torch.set_num_threads(collecting)
@@ -247,15 +260,18 @@ class PPOLearner:
         return lr
 
 
-def policy_kl(actor, td) -> float:
+def policy_kl(actor, td, dims=None):
     """The mean KL from the policy that collected ``td`` (its ``loc`` and ``scale``) to ``actor``:
-    the closed form between the Gaussians before the tanh, summed over the action dimensions."""
+    the closed form between the Gaussians before the tanh, summed over the action dimensions.
+    ``dims``: a list of index tensors (None in it: all dimensions) gives a list, the KL of each."""
     with torch.no_grad():
         new = actor.get_dist_params(td.select("observation").clone())
         loc, scale = new["loc"], new["scale"]
         old_loc, old_scale = td["loc"], td["scale"]
         kl = (torch.log(scale / old_scale) + (old_scale ** 2 + (old_loc - loc) ** 2) / (2 * scale ** 2) - 0.5)
-        return float(kl.sum(-1).mean())
+        if dims is None:
+            return float(kl.sum(-1).mean())
+        return [float((kl if d is None else kl[..., d.to(kl.device)]).sum(-1).mean()) for d in dims]
 
 
 def train(cfg, out: Path) -> dict:
@@ -296,8 +312,9 @@ def train(cfg, out: Path) -> dict:
                           if agent.eval_episodes else None, agent)
     obs_dim = env.observation_spec["observation"].shape[-1]
     act_dim = env.action_spec.shape[-1]
-    actor = make_actor(obs_dim, act_dim, agent.cells,
-                       agent.init_log_stds(train_task.n_hands, train_task.grasp_mode == "reactive"))
+    reactive = train_task.grasp_mode == "reactive"
+    actor = make_actor(obs_dim, act_dim, agent.cells, agent.init_log_stds(train_task.n_hands, reactive),
+                       agent.action_groups(train_task.n_hands, reactive))
     critic = make_critic(obs_dim, agent.cells)
     learner = PPOLearner(actor, critic, agent)
     optim = learner.optim

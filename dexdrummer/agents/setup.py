@@ -17,6 +17,7 @@ from dexdrummer.config import ConfigError, typed
 
 DRIVES = ("finger", "arm")
 LR_SCHEDULES = ("constant", "linear", "cosine", "adaptive")
+FINGER_POLICIES = ("shared", "separate")
 
 
 @dataclass(frozen=True)
@@ -32,6 +33,9 @@ class AgentConfig:
     cells: tuple[int, ...] = (512, 512, 512)
     init_log_std: float = -2.0
     finger_init_log_std: float | None = -5.0
+    # shared: one policy network for the arm residual and the fingers (the policies trained before
+    # it was a key, whose configs lack it); conf/agent/ppo.yaml's default is separate.
+    finger_policy: str = "shared"
     lr: float = 3e-4
     lr_schedule: str = "constant"
     lr_end: float = 0.0
@@ -107,6 +111,8 @@ class AgentConfig:
             problems.append("lr_schedule=adaptive steers the policy's KL to target_kl: give one")
         if self.target_kl is not None and self.target_kl <= 0:
             problems.append(f"target_kl must be positive (null: no limit), not {self.target_kl}")
+        if self.finger_policy not in FINGER_POLICIES:
+            problems.append(f"finger_policy must be one of {', '.join(FINGER_POLICIES)}, not {self.finger_policy!r}")
         if self.critic_warmup_frames < 0 or self.eval_episodes < 0:
             problems.append("critic_warmup_frames and eval_episodes must be >= 0")
         if self.time_limit_min is not None and self.time_limit_min <= 0:
@@ -158,6 +164,14 @@ class AgentConfig:
         null: the same as the arm's), in the order of ``ResidualAction``."""
         fingers = self.init_log_std if self.finger_init_log_std is None else self.finger_init_log_std
         return n_hands * ([self.init_log_std] * 7 + ([fingers] * 20 if reactive else []))
+
+    def action_groups(self, n_hands: int, reactive: bool) -> list[str] | None:
+        """The policy network of each action dimension (``models.make_actor``'s ``groups``): with
+        ``finger_policy=separate`` and the reactive grasp ``"arm"`` for each hand's 7 and
+        ``"fingers"`` for its 20, in the order of ``ResidualAction``; otherwise None (one network)."""
+        if self.finger_policy != "separate" or not reactive:
+            return None
+        return n_hands * (["arm"] * 7 + ["fingers"] * 20)
 
     def frames_for(self, n_hands: int) -> int:
         """The run's length: ``total_frames``, or the paper's 60M bimanual / 40M unimanual."""

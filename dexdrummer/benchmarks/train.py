@@ -187,7 +187,10 @@ def run(overrides: list[str]) -> dict:
     planner = planner_for(cfg, agent, train_task)
     env = make_training_env(train_task, reward_config(cfg, agent), agent, planner, noise, 0)
     obs_dim, act_dim = env.observation_spec["observation"].shape[-1], env.action_spec.shape[-1]
-    actor, critic = make_actor(obs_dim, act_dim, agent.cells), make_critic(obs_dim, agent.cells)
+    reactive = train_task.grasp_mode == "reactive"
+    actor = make_actor(obs_dim, act_dim, agent.cells, agent.init_log_stds(train_task.n_hands, reactive),
+                       agent.action_groups(train_task.n_hands, reactive))  # as ppo.train builds it
+    critic = make_critic(obs_dim, agent.cells)
     learner = PPOLearner(actor, critic, agent)
     collector = Collector(env, actor, frames_per_batch=agent.frames_per_batch, device="cpu",
                           total_frames=agent.frames_per_batch * (2 * BATCHES + 1), auto_register_policy_transforms=False)

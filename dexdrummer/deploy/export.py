@@ -48,7 +48,7 @@ class ExportError(DexDrummerError):
 class ExportedPolicy(nn.Module):
     """Normalise, MLP, safe tanh of the mean: the deterministic policy on a raw observation."""
 
-    def __init__(self, mlp: nn.Sequential, obs_loc: torch.Tensor, obs_scale: torch.Tensor, action_dim: int,
+    def __init__(self, mlp: nn.Module, obs_loc: torch.Tensor, obs_scale: torch.Tensor, action_dim: int,
                  order: torch.Tensor):
         super().__init__()
         self.mlp = mlp
@@ -105,6 +105,35 @@ def _plain_mlp(mlp: nn.Module) -> nn.Sequential:
     return nn.Sequential(*layers)
 
 
+class _GroupedMLP(nn.Module):
+    """``models.GroupedPolicyNet`` as plain layers (scriptable, same weights, same output)."""
+
+    def __init__(self, mlps: list[nn.Sequential], to_action: torch.Tensor):
+        super().__init__()
+        self.mlps = nn.ModuleList(mlps)
+        self.register_buffer("to_action", to_action.to(torch.int64))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        locs, log_stds = [], []
+        for mlp in self.mlps:
+            out = mlp(x)
+            half = out.shape[-1] // 2
+            locs.append(out[..., :half])
+            log_stds.append(out[..., half:])
+        return torch.cat([torch.cat(locs, -1).index_select(-1, self.to_action),
+                          torch.cat(log_stds, -1).index_select(-1, self.to_action)], -1)
+
+
+def _plain_policy(net: nn.Module) -> tuple[nn.Module, int, int]:
+    """(scriptable network to mean and log-std, observation size, action size) of the actor's net."""
+    from dexdrummer.agents.models import GroupedPolicyNet
+
+    if isinstance(net, GroupedPolicyNet):
+        mlps = [_plain_mlp(net.nets[g]) for g in net.names]
+        return _GroupedMLP(mlps, net.to_action), int(mlps[0][0].in_features), int(net.to_action.numel())
+    return _plain_mlp(net), int(net[0].in_features), int(net[-1].out_features) // 2
+
+
 def _policy_from_checkpoint(state: dict):
     """(actor, run config, agent config, evaluation task config) of a loaded checkpoint."""
     from omegaconf import OmegaConf
@@ -116,12 +145,14 @@ def _policy_from_checkpoint(state: dict):
     agent = agent_config(run_cfg)
     _, task_cfg, _ = task_configs(run_cfg)
     weights = state["actor"]
-    first = weights.get("module.0.module.0.0.weight")
+    groups = agent.action_groups(task_cfg.n_hands, task_cfg.grasp_mode == "reactive")
+    first = weights.get("module.0.module.0.0.weight" if groups is None else "module.0.module.0.nets.arm.0.weight")
     last = [k for k in weights if k.endswith(".weight")][-1]
     if first is None:
         raise ExportError("the checkpoint's actor is not the MLP policy of dexdrummer.agents.models")
-    obs_dim, action_dim = int(first.shape[1]), int(weights[last].shape[0]) // 2
-    actor = make_actor(obs_dim, action_dim, agent.cells, agent.init_log_std)
+    obs_dim = int(first.shape[1])
+    action_dim = len(groups) if groups is not None else int(weights[last].shape[0]) // 2
+    actor = make_actor(obs_dim, action_dim, agent.cells, agent.init_log_std, groups)
     actor.load_state_dict(weights)
     return actor, run_cfg, agent, task_cfg
 
@@ -139,10 +170,9 @@ def export_policy(checkpoint, path) -> Path:
             raise ExportError(f"{target} is a directory: out= names the policy file to write (e.g. policy.pt)")
     state = checkpoint if isinstance(checkpoint, dict) else load_checkpoint(checkpoint, prefer="best")
     actor, run_cfg, agent, task_cfg = _policy_from_checkpoint(state)
-    mlp = actor.module[0].module[0]  # ProbabilisticActor > TensorDictModule > Sequential(MLP, NormalParamExtractor)
+    # ProbabilisticActor > TensorDictModule > Sequential(policy network, NormalParamExtractor)
+    net, obs_dim, action_dim = _plain_policy(actor.module[0].module[0])
     loc, scale = vecnorm_loc_scale(state["vecnorm"])
-    obs_dim = int(mlp[0].in_features)
-    action_dim = int(mlp[-1].out_features) // 2
     if loc.shape != (obs_dim,):
         raise ExportError(f"the normaliser's statistics have shape {tuple(loc.shape)}, the policy takes {obs_dim}")
     n = task_cfg.n_hands
@@ -154,7 +184,7 @@ def export_policy(checkpoint, path) -> Path:
     perm = permutation(OBSERVATION_KEYS, [sizes[k] for k in OBSERVATION_KEYS], order)
     with warnings.catch_warnings():  # torch 2.9+ marks TorchScript deprecated; it is what deployments load
         warnings.simplefilter("ignore", DeprecationWarning)
-        module = torch.jit.script(ExportedPolicy(_plain_mlp(mlp), loc, scale, action_dim, perm).eval())
+        module = torch.jit.script(ExportedPolicy(net, loc, scale, action_dim, perm).eval())
     meta = {
         "format": FORMAT, "obs_dim": obs_dim, "action_dim": action_dim,
         "observation_keys": list(OBSERVATION_KEYS), "observation_sizes": [sizes[k] for k in OBSERVATION_KEYS],

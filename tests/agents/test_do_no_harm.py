@@ -313,3 +313,66 @@ def test_bad_input_is_one_line(args, message, tmp_path):
                           timeout=120, cwd=tmp_path)
     lines = [ln for ln in proc.stderr.strip().splitlines() if ln.startswith("dexdrummer")]
     assert proc.returncode == 2 and len(lines) == 1 and message in lines[0], proc.stderr[-2000:]
+
+
+def test_a_separate_finger_policy_is_its_own_network_in_the_actions_order():
+    from tensordict import TensorDict
+
+    from dexdrummer.agents.models import make_actor, policy_groups
+    from dexdrummer.agents.setup import agent_config
+    from dexdrummer.config import compose
+
+    agent = agent_config(compose(["agent.finger_policy=separate"]))
+    groups = agent.action_groups(n_hands=2, reactive=True)
+    stds = agent.init_log_stds(n_hands=2, reactive=True)
+    actor = make_actor(10, len(stds), (16,), stds, groups)
+    obs = TensorDict({"observation": torch.randn(4, 10, generator=torch.Generator().manual_seed(0))}, [4])
+    scale = actor.module[0](obs.clone())["scale"][0]
+    for hand in range(2):  # each hand's 7 arm then 20 finger dimensions, as ResidualAction reads them
+        assert torch.allclose(scale[hand * 27: hand * 27 + 7], torch.tensor(math.exp(-2)), rtol=0.02)
+        assert torch.allclose(scale[hand * 27 + 7: hand * 27 + 27], torch.tensor(math.exp(-5)), rtol=0.02)
+    parts = policy_groups(actor)
+    assert list(parts) == ["arm", "fingers"]
+    assert parts["arm"][1].tolist() == [*range(7), *range(27, 34)]
+    # Changing the arm's network moves the arm's actions only.
+    before = actor.module[0](obs.clone())["loc"]
+    with torch.no_grad():
+        for p in parts["arm"][0]:
+            p.add_(0.1)
+    after = actor.module[0](obs.clone())["loc"]
+    arm = parts["arm"][1]
+    fingers = parts["fingers"][1]
+    assert not torch.allclose(before[:, arm], after[:, arm]) and torch.equal(before[:, fingers], after[:, fingers])
+    # One network for both (the paper's), and always with the fixed grasp (no finger actions).
+    assert agent_config(compose(["agent.finger_policy=shared"])).action_groups(2, reactive=True) is None
+    assert agent.action_groups(2, reactive=False) is None
+    assert list(policy_groups(make_actor(10, 54, (16,), stds))) == ["policy"]
+
+
+@pytest.mark.slow
+def test_a_separate_finger_policy_has_its_own_learning_rate(batch):
+    """The fingers' tiny std makes their KL per step far larger than the arm's: steered apart,
+    the fingers' rate falls where the arm's rises."""
+    from dexdrummer.agents.models import make_actor, make_critic
+    from dexdrummer.agents.ppo import PPOLearner
+    from dexdrummer.agents.setup import agent_config
+    from dexdrummer.config import compose
+
+    cfg, obs_dim, act_dim, _, data = batch
+    agent = agent_config(compose([*TINY, "agent.num_envs=1", "agent.device=cpu", "agent.critic_warmup_frames=0",
+                                  "agent.lr=0.0001", "agent.lr_schedule=adaptive", "agent.target_kl=0.01",
+                                  "agent.finger_policy=separate"]))
+    torch.manual_seed(1)
+    actor = make_actor(obs_dim, act_dim, agent.cells, agent.init_log_stds(1, True), agent.action_groups(1, True))
+    learner = PPOLearner(actor, make_critic(obs_dim, agent.cells), agent)
+    assert [g["name"] for g in learner.optim.param_groups] == ["arm", "fingers", "critic"]
+    # The batch's loc and scale are the collecting policy's: re-collected as this actor would have.
+    fresh = data.clone()
+    with torch.no_grad():
+        params = actor.get_dist_params(fresh.select("observation").clone())
+    fresh["loc"], fresh["scale"] = params["loc"], params["scale"]
+    stats = learner.learn(fresh)
+    arm, fingers, critic = learner.optim.param_groups
+    assert stats["lr"] == arm["lr"] and stats["lr_fingers"] == fingers["lr"] and critic["lr"] == 0.0001
+    # 2 epochs x 2 minibatch steps, each moving 1.5x: the arm's up, the fingers' down, four times.
+    assert arm["lr"] == pytest.approx(0.0001 * 1.5 ** 4) and fingers["lr"] == pytest.approx(0.0001 / 1.5 ** 4)

@@ -43,24 +43,31 @@ def test_a_checkpoint_reloads_into_the_same_policy(trained):
     from tensordict import TensorDict
     from torchrl.envs.utils import ExplorationType, set_exploration_type
 
+    from omegaconf import OmegaConf
+
     from dexdrummer.agents.checkpoint import load_checkpoint
     from dexdrummer.agents.models import make_actor
+    from dexdrummer.agents.setup import agent_config
 
     state = load_checkpoint(trained)
     assert state["frames"] == 128
-    weights = [v for k, v in state["actor"].items() if k.endswith("weight")]
-    obs_dim, act_dim = weights[0].shape[1], weights[-1].shape[0] // 2  # the last layer gives loc and scale
-    assert act_dim == 27  # one hand: 7 arm residuals and 20 finger targets (the reactive grasp)
+    groups = agent_config(OmegaConf.create(state["config"])).action_groups(n_hands=1, reactive=True)
+    # The default: one network for the arm residual, one for the fingers, each ending in loc and scale.
+    nets = {g: [v for k, v in state["actor"].items() if f"nets.{g}." in k and k.endswith("weight")]
+            for g in ("arm", "fingers")}
+    obs_dim = nets["arm"][0].shape[1]
+    assert [nets[g][-1].shape[0] // 2 for g in nets] == [7, 20]  # one hand: 7 arm residuals, 20 finger targets
+    act_dim = len(groups)
     torch.manual_seed(1)
     obs = TensorDict({"observation": torch.randn(5, obs_dim)}, batch_size=[5])
     actions = []
     for _ in range(2):
-        actor = make_actor(obs_dim, act_dim, (64, 64))
+        actor = make_actor(obs_dim, act_dim, (64, 64), groups=groups)
         actor.load_state_dict(state["actor"])
         with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
             actions.append(actor(obs.clone())["action"])
     assert torch.equal(actions[0], actions[1]) and actions[0].abs().max() <= 1.0
-    fresh = make_actor(obs_dim, act_dim, (64, 64))
+    fresh = make_actor(obs_dim, act_dim, (64, 64), groups=groups)
     with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
         assert not torch.equal(fresh(obs.clone())["action"], actions[0])  # the weights did travel
 
