@@ -19,8 +19,8 @@ finger_init_log_std: -5.0 # the fingers' (reactive grasp); null: init_log_std
 finger_policy: separate   # separate: with the reactive grasp, one policy network for the arm residual and one
                           # for the fingers, each with its own learning rate (lr_schedule=adaptive steers each
                           # by the KL of its own actions); shared: one network for both (the paper's). Shared,
-                          # the fingers' tiny std set the rate for the arm too: on the full kit 1e-7-9e-6,
-                          # against 4e-6-1.3e-4 for the arm alone (grasp=fixed) (README, Training)
+                          # the fingers' tiny std set the rate for the arm too: on jazz_hard 1e-7-9e-6,
+                          # against 7e-7-2e-4 for the arm alone (grasp=fixed) (README, Training)
 lr: 3.0e-4
 lr_schedule: adaptive     # adaptive: the policy's lr divided / multiplied by 1.5 after a minibatch step that
                           # leaves its KL above 2 x / below 0.5 x target_kl (rsl_rl's rule), the value network's

@@ -75,8 +75,8 @@ def run_eval(cfg, overrides_cfg=None) -> dict:
     from omegaconf import OmegaConf
 
     from dexdrummer.agents.checkpoint import checkpoint_file, load_checkpoint
-    from dexdrummer.agents.models import make_actor
-    from dexdrummer.agents.setup import agent_config, make_eval_env, planner_for, reward_config, task_configs, vecnorm_of
+    from dexdrummer.agents.setup import (agent_config, make_eval_env, make_policy, planner_for, reward_config,
+                                         task_configs, vecnorm_of)
     from dexdrummer.config import ConfigError
     from dexdrummer.performance import media_settings, run_dir, write_performance
 
@@ -95,8 +95,7 @@ def run_eval(cfg, overrides_cfg=None) -> dict:
     _, eval_task, _ = task_configs(run_cfg)
     env = make_eval_env(eval_task, reward_config(run_cfg, agent), agent, planner_for(run_cfg, agent, eval_task),
                         int(run_cfg.get("seed", 0)))
-    actor = make_actor(env.observation_spec["observation"].shape[-1], env.action_spec.shape[-1], agent.cells,
-                       agent.init_log_std, agent.action_groups(eval_task.n_hands, eval_task.grasp_mode == "reactive"))
+    actor = make_policy(agent, eval_task, env.observation_spec["observation"].shape[-1], env.action_spec.shape[-1])
     try:
         actor.load_state_dict(state["actor"])
     except RuntimeError as exc:

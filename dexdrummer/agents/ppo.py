@@ -23,10 +23,10 @@ from dexdrummer.agents.checkpoint import (TRAINING_KEYS, checkpoint_state, load_
                                           save_checkpoint)
 from dexdrummer.agents.evaluations import (Evaluator, eval_scalars, make_randomised_eval_env, read_evaluations,
                                            score)
-from dexdrummer.agents.models import make_actor, make_critic
+from dexdrummer.agents.models import make_critic
 from dexdrummer.agents.runs import StopOnSignal, TrainingInterrupted, run_of, truncate_to
-from dexdrummer.agents.setup import (agent_config, make_eval_env, make_training_env, planner_for, reward_config,
-                                     task_configs, vecnorm_of)
+from dexdrummer.agents.setup import (agent_config, make_eval_env, make_policy, make_training_env, planner_for,
+                                     reward_config, task_configs, vecnorm_of)
 from dexdrummer.config import ConfigError
 
 log = logging.getLogger(__name__)
@@ -244,7 +244,8 @@ class PPOLearner:
             stats["kl_batch"] = policy_kl(self.train_actor, batch.reshape(-1)) if policy_rows else 0.0
             stats["explained_variance"] = float(torch.stack(fresh_ev).mean()) if fresh_ev else float("nan")
             stats.update(steps=float(len(critic_losses)), policy_steps=float(len(policy_rows)),
-                         kl_stopped=float(stopped), policy_updated=float(update_policy), lr=float(policy_groups[0]["lr"]))
+                         kl_stopped=float(stopped), policy_updated=float(update_policy),
+                         lr=float(policy_groups[0]["lr"]))
             for group in policy_groups[1:]:  # lr is the first group's (the arm's, split)
                 stats[f"lr_{group['name']}"] = float(group["lr"])
             return stats
@@ -312,9 +313,7 @@ def train(cfg, out: Path) -> dict:
                           if agent.eval_episodes else None, agent)
     obs_dim = env.observation_spec["observation"].shape[-1]
     act_dim = env.action_spec.shape[-1]
-    reactive = train_task.grasp_mode == "reactive"
-    actor = make_actor(obs_dim, act_dim, agent.cells, agent.init_log_stds(train_task.n_hands, reactive),
-                       agent.action_groups(train_task.n_hands, reactive))
+    actor = make_policy(agent, train_task, obs_dim, act_dim)
     critic = make_critic(obs_dim, agent.cells)
     learner = PPOLearner(actor, critic, agent)
     optim = learner.optim

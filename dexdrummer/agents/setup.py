@@ -199,6 +199,17 @@ def agent_config(cfg) -> AgentConfig:
     return typed(AgentConfig, data, "agent")
 
 
+def make_policy(agent: AgentConfig, task_cfg, obs_dim: int, act_dim: int):
+    """The run's actor for ``task_cfg``: per-dimension initial stds and, with
+    ``finger_policy=separate`` and the reactive grasp, a network for the arm and one for the fingers
+    (what training builds, and what a checkpoint's weights load into)."""
+    from dexdrummer.agents.models import make_actor
+
+    reactive = task_cfg.grasp_mode == "reactive"
+    return make_actor(obs_dim, act_dim, agent.cells, agent.init_log_stds(task_cfg.n_hands, reactive),
+                      agent.action_groups(task_cfg.n_hands, reactive))
+
+
 def reward_config(cfg, agent: AgentConfig) -> dict[str, Any]:
     """The reward terms; the arm-driven baseline drops the arm-energy penalty (the paper's)."""
     from omegaconf import OmegaConf

@@ -174,9 +174,10 @@ def run(overrides: list[str]) -> dict:
     import torch
     from torchrl.collectors import Collector
 
-    from dexdrummer.agents.models import make_actor, make_critic
+    from dexdrummer.agents.models import make_critic
     from dexdrummer.agents.ppo import PPOLearner
-    from dexdrummer.agents.setup import agent_config, cores, make_training_env, planner_for, reward_config, task_configs
+    from dexdrummer.agents.setup import (agent_config, cores, make_policy, make_training_env, planner_for,
+                                         reward_config, task_configs)
     from dexdrummer.config import compose
 
     torch.manual_seed(0)
@@ -187,9 +188,7 @@ def run(overrides: list[str]) -> dict:
     planner = planner_for(cfg, agent, train_task)
     env = make_training_env(train_task, reward_config(cfg, agent), agent, planner, noise, 0)
     obs_dim, act_dim = env.observation_spec["observation"].shape[-1], env.action_spec.shape[-1]
-    reactive = train_task.grasp_mode == "reactive"
-    actor = make_actor(obs_dim, act_dim, agent.cells, agent.init_log_stds(train_task.n_hands, reactive),
-                       agent.action_groups(train_task.n_hands, reactive))  # as ppo.train builds it
+    actor = make_policy(agent, train_task, obs_dim, act_dim)  # as ppo.train builds it
     critic = make_critic(obs_dim, agent.cells)
     learner = PPOLearner(actor, critic, agent)
     collector = Collector(env, actor, frames_per_batch=agent.frames_per_batch, device="cpu",

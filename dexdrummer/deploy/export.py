@@ -138,8 +138,7 @@ def _policy_from_checkpoint(state: dict):
     """(actor, run config, agent config, evaluation task config) of a loaded checkpoint."""
     from omegaconf import OmegaConf
 
-    from dexdrummer.agents.models import make_actor
-    from dexdrummer.agents.setup import agent_config, task_configs
+    from dexdrummer.agents.setup import agent_config, make_policy, task_configs
 
     run_cfg = OmegaConf.create(state["config"])
     agent = agent_config(run_cfg)
@@ -152,7 +151,7 @@ def _policy_from_checkpoint(state: dict):
         raise ExportError("the checkpoint's actor is not the MLP policy of dexdrummer.agents.models")
     obs_dim = int(first.shape[1])
     action_dim = len(groups) if groups is not None else int(weights[last].shape[0]) // 2
-    actor = make_actor(obs_dim, action_dim, agent.cells, agent.init_log_std, groups)
+    actor = make_policy(agent, task_cfg, obs_dim, action_dim)
     actor.load_state_dict(weights)
     return actor, run_cfg, agent, task_cfg
 
