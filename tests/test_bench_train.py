@@ -18,7 +18,10 @@ def test_bench_train_reports_its_ratios_against_its_own_limit(capsys):
                  "agent.epochs=1", "agent.cells=[32,32]"]) == 0
     r = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert all(r[k] > 0 for k in FIELDS), {k: r.get(k) for k in FIELDS}
-    assert (r["num_workers"], r["envs_per_worker"]) == (2, 1)  # preset=cpu's layout
+    from dexdrummer.agents.setup import cores
+
+    # preset=cpu's layout: 32 environments, one worker process per core (2 x 16 on two cores)
+    assert r["num_envs"] == r["num_workers"] * r["envs_per_worker"] == 32 and r["num_workers"] <= cores()
     assert r["physics_limit_frames_per_s"] == pytest.approx(r["cores_used"] * r["raw_frames_per_s_per_core"])
     assert r["train_over_physics_limit"] == pytest.approx(r["train_frames_per_s"] / r["physics_limit_frames_per_s"])
     assert r["collect_over_bare_env"] == pytest.approx(r["collect_frames_per_s"] / r["bare_env_frames_per_s"])

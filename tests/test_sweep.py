@@ -251,9 +251,9 @@ def test_only_a_child_of_the_sweep_watches_it(monkeypatch):
 # Measured on this two-core machine (README, "Sweeps and the report"): training frames/s, and the
 # minutes a run spends outside training (start-up, evaluations, the last evaluation's video). The
 # two-drum rate is the residual sweep's (160-190 frames/s, 48 min for its four runs), the exercise's
-# the finger_vs_arm sweep's (194 frames/s, 71 min for 24 runs); the bimanual one is from before the
-# stage's one noslip iteration and so on the safe side.
-MEASURED_FRAMES_PER_S = {"bimanual_song": 85, "unimanual_exercise": 190, "unimanual_two_drum": 160}
+# the finger_vs_arm sweep's (194 frames/s, 71 min for 24 runs), all three on two environments; the
+# bimanual one is preset=cpu's 32 environments (bench train: 221 frames/s on rock_easy, 2 x 16).
+MEASURED_FRAMES_PER_S = {"bimanual_song": 200, "unimanual_exercise": 190, "unimanual_two_drum": 160}
 MEASURED_OVERHEAD_MIN = {"bimanual_song": 2.0, "unimanual_exercise": 0.75, "unimanual_two_drum": 1.0}
 
 
@@ -281,7 +281,7 @@ def test_each_ablation_takes_a_cpu_scale_within_150_minutes_and_the_papers(name)
         runs = [dict(zip(params, values)) for values in itertools.product(*params.values())]
         trained = [r for r in runs if r.get("control") != "planner_only"]
         if scale == "cpu":
-            assert cfg.agent.num_envs == 2 and cfg.agent.total_frames is not None
+            assert cfg.agent.num_envs == 32 and cfg.agent.total_frames is not None  # preset=cpu
             minutes = len(trained) * (cfg.agent.total_frames / MEASURED_FRAMES_PER_S[cfg.task.name] / 60
                                       + MEASURED_OVERHEAD_MIN[cfg.task.name])
             assert minutes <= 135, minutes  # 150 minutes with a margin for the machine's 20% wander

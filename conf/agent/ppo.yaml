@@ -45,7 +45,10 @@ minibatch_size: 512
 max_grad_norm: 1.0
 num_envs: 2               # environments in all (1: one, in this process); envs_per_worker given: its product
 num_workers: null         # worker processes; null: the largest divisor of num_envs up to the cores
-envs_per_worker: null     # environments each worker steps in turn (a SerialEnv); null: num_envs / num_workers
+envs_per_worker: null     # environments each worker steps in turn (one StageBatch); null: num_envs / num_workers
+stagger_starts: true      # the environments' first episodes cut at i / num_envs of the song, so that a batch
+                          # holds every part of it (started together, 32 environments gave a batch of 2048
+                          # frames one 64-step stretch of the song); false: all in step
 worker_threads: 1         # torch threads in each worker (it simulates: MuJoCo runs on one thread)
 collector_threads: 1      # torch threads of the collecting process (small-batch policy, parent transforms)
 learner_threads: 1        # torch threads of the updates (the workers wait then); null: every core. On two

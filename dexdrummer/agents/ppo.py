@@ -148,7 +148,7 @@ class PPOLearner:
         groups = policy_groups(actor)
         self.group_dims = [dims for _, dims in groups.values()]
         self.optim = torch.optim.Adam([{"params": params, "name": name} for name, (params, _) in groups.items()]
-                                      + [{"params": list(critic.parameters()), "name": "critic"}], lr=agent.lr)
+                                      + [{"params": list(critic.parameters()), "name": "critic"}], lr=agent.lr, fused=True)
         self.buffer = ReplayBuffer(storage=LazyTensorStorage(agent.frames_per_batch, device=self.device),
                                    sampler=SamplerWithoutReplacement(), batch_size=agent.minibatch_size)
         self.updates_per_epoch = max(agent.frames_per_batch // agent.minibatch_size, 1)

@@ -32,10 +32,11 @@ class ResidualAction(Transform):
 
     Args:
         nominal: (T, n_hands, 7) the arm commands per control step (the planner's, servo lead
-            included), in radians.
-        start: (n_hands, 7) the starting arm posture.
+            included), in radians; (S, T, n_hands, 7) for a ``StageBatch`` of S stages, one
+            plan each.
+        start: (n_hands, 7) the starting arm posture ((S, n_hands, 7) for S stages).
         hand_targets: (T, n_hands, 20) the planner's finger targets per control step (the reactive
-            grasp), or None (the fixed grasp: no finger actions).
+            grasp; (S, T, n_hands, 20) for S stages), or None (the fixed grasp: no finger actions).
         arm_range, hand_range: (n_hands, 7 | 20, 2) the servos' control ranges (for normalising).
     """
 
@@ -46,11 +47,16 @@ class ResidualAction(Transform):
         if control not in CONTROLS:
             raise ValueError(f"control must be one of {', '.join(CONTROLS)}, not {control!r}")
         self.control = control
-        self.n_hands = start.shape[0]
+        # One stage or a batch of them: the buffers always carry a leading stage axis.
+        self.stages = nominal.shape[0] if nominal.ndim == 4 else None
+        if self.stages is None:
+            nominal, start = nominal[None], start[None]
+            hand_targets = None if hand_targets is None else hand_targets[None]
+        self.n_hands = start.shape[1]
         self.reactive = hand_targets is not None
         lo, hi = arm_range[..., 0], arm_range[..., 1]
         to_action = lambda q: 2 * (q - lo) / (hi - lo) - 1  # noqa: E731 - radians to the stage's [-1, 1]
-        base = np.repeat(start[None], len(nominal), axis=0) if control == "scratch" else nominal
+        base = np.repeat(start[:, None], nominal.shape[1], axis=1) if control == "scratch" else nominal
         self.register_buffer("_arm_base", torch.as_tensor(to_action(base), dtype=torch.float32))
         scale = scratch_arm_scale if control == "scratch" else (0.0 if control == "planner_only" else arm_scale)
         self.register_buffer("_arm_gain", torch.as_tensor(2 * scale / (hi - lo), dtype=torch.float32))
@@ -60,27 +66,45 @@ class ResidualAction(Transform):
                                                                dtype=torch.float32))
             self.register_buffer("_hand_gain", torch.as_tensor(2 * hand_scale / (hhi - hlo), dtype=torch.float32))
         self.per_hand = 7 + (20 if self.reactive else 0)
-        self.step = 0
+        n = base.shape[0]
+        self._stage_index = torch.arange(n)
+        self._steps = torch.zeros(n, dtype=torch.long)  # control steps since each stage's reset (state, not a parameter)
+
+    @property
+    def step(self) -> int:
+        """Control steps since the (first) stage's reset."""
+        return int(self._steps[0])
+
+    @step.setter
+    def step(self, value: int) -> None:
+        """Puts every stage's plan at control step ``value``."""
+        self._steps.fill_(int(value))
 
     @property
     def policy_action_dim(self) -> int:
         return self.n_hands * self.per_hand
 
+    def _at(self, base: torch.Tensor) -> torch.Tensor:
+        # The stage's first step plays the plan's command 1 (command 0 is the starting posture).
+        rows = base[self._stage_index, (self._steps + 1).clamp(max=base.shape[1] - 1)]
+        return rows if self.stages is not None else rows[0]
+
     def _inv_call(self, td: TensorDictBase) -> TensorDictBase:
         a = td.get("action").reshape(*td.batch_size, self.n_hands, self.per_hand).clamp(-1.0, 1.0)
-        # The stage's first step plays the plan's command 1 (command 0 is the starting posture).
-        k = min(self.step + 1, self._arm_base.shape[0] - 1)
-        arm = (self._arm_base[k] + self._arm_gain * a[..., :7]).clamp(-1.0, 1.0)
+        arm = (self._at(self._arm_base) + self._arm_gain * a[..., :7]).clamp(-1.0, 1.0)
         parts = [arm]
         if self.reactive:
-            h = min(self.step + 1, self._hand_base.shape[0] - 1)
-            parts.append((self._hand_base[h] + self._hand_gain * a[..., 7:]).clamp(-1.0, 1.0))
+            parts.append((self._at(self._hand_base) + self._hand_gain * a[..., 7:]).clamp(-1.0, 1.0))
         td.set("action", torch.cat(parts, dim=-1).reshape(*td.batch_size, -1))
-        self.step += 1
+        self._steps += 1
         return td
 
     def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
-        self.step = 0
+        mask = None if tensordict is None else tensordict.get("_reset", None)
+        if mask is None or self.stages is None:
+            self._steps.zero_()
+        else:
+            self._steps[mask.reshape(self.stages)] = 0  # a partial reset restarts only those stages' plans
         return tensordict_reset
 
     def transform_input_spec(self, input_spec: Composite) -> Composite:
@@ -105,13 +129,29 @@ def check_nominal(control: str, planner, grasp_mode: str) -> None:
 
 def residual_for(env, control: str = "residual", arm_scale: float = 0.1, scratch_arm_scale: float = 1.0,
                  hand_scale: float = 0.2, planner=None) -> ResidualAction:
-    """The ``ResidualAction`` of a stage env (a ``DrumEnv`` or a ``TransformedEnv`` over one) on
-    the planner's nominal (``planner``: ``PlannerSettings``, by default arm strokes with
-    ``conf/planner``'s costs), unless ``control`` needs no plan."""
+    """The ``ResidualAction`` of a stage env (a ``DrumEnv``, a ``StageBatch`` or a
+    ``TransformedEnv`` over one) on the planner's nominal (``planner``: ``PlannerSettings``, by
+    default arm strokes with ``conf/planner``'s costs), unless ``control`` needs no plan."""
+    base = env.base_env if hasattr(env, "base_env") else env
+    stages = getattr(base, "stages", None)  # a StageBatch: one plan per stage, stacked
+    if stages is None:
+        return ResidualAction(*_residual_arrays(base, control, planner), control, arm_scale, scratch_arm_scale,
+                              hand_scale)
+    parts = [_residual_arrays(s, control, planner) for s in stages]
+    for p in parts[1:]:  # the servo ranges are the model's: the same in every stage
+        if not all(np.array_equal(a, b) for a, b in zip(p[3:], parts[0][3:]) if a is not None):
+            raise RuntimeError("the stages of a batch have different servo ranges")
+    nominal, start = np.stack([p[0] for p in parts]), np.stack([p[1] for p in parts])
+    hand = None if parts[0][2] is None else np.stack([p[2] for p in parts])
+    return ResidualAction(nominal, start, hand, parts[0][3], parts[0][4], control, arm_scale, scratch_arm_scale,
+                          hand_scale)
+
+
+def _residual_arrays(stage, control: str, planner):
+    """A stage's (nominal, start, hand targets or None, arm range, hand range or None)."""
     from dexdrummer.planning.actions import nominal_for
 
-    base = env.base_env if hasattr(env, "base_env") else env
-    task, physics = base.task, base.physics
+    task, physics = stage.task, stage.physics
     s = task.settled
     start = s.qpos[task._arm_joint_qadr]
     reactive = task.cfg.grasp_mode == "reactive"
@@ -122,5 +162,4 @@ def residual_for(env, control: str = "residual", arm_scale: float = 0.1, scratch
     else:
         nominal = nominal_for(task, physics, planner)
         arm, hand = nominal.arm, nominal.hand
-    return ResidualAction(arm, start, hand if reactive else None, task._arm_range,
-                          task._hand_range if reactive else None, control, arm_scale, scratch_arm_scale, hand_scale)
+    return (arm, start, hand if reactive else None, task._arm_range, task._hand_range if reactive else None)

@@ -54,6 +54,7 @@ class AgentConfig:
     worker_threads: int = 1
     collector_threads: int = 1
     learner_threads: int | None = 1
+    stagger_starts: bool = False  # conf/agent/ppo.yaml sets it; configs from before it trained in lockstep
     device: str = "auto"
     frames_per_batch: int = 2048
     total_frames: int | None = 200_000
@@ -248,15 +249,20 @@ def planner_for(cfg, agent: AgentConfig, task_cfg):
 
 
 def make_agent_env(task_cfg, reward: dict, agent: AgentConfig, planner=None, noise_std: float = 0.0,
-                   seed: int = 0):
+                   seed: int | list[int] = 0, first_episode_fractions: list[float] | None = None):
     """One stage with its rewards and the residual action (the policy's action space) on the
-    planner's nominal (``planner``: ``PlannerSettings``; None: arm strokes, ``conf/planner``'s costs)."""
+    planner's nominal (``planner``: ``PlannerSettings``; None: arm strokes, ``conf/planner``'s costs).
+    A list of seeds: a ``StageBatch`` of one stage per seed under the same transforms (the noise
+    drawn from the first seed; ``first_episode_fractions``: see ``StageBatch``)."""
     from dexdrummer.agents.residual import residual_for
     from dexdrummer.envs.torchrl_env import make_env
     from dexdrummer.rewards import ObservationNoise
 
-    noise = [ObservationNoise(noise_std, seed=seed)] if noise_std > 0 else []
-    env = make_env(task_cfg, seed=seed, reward=reward, observation_transforms=noise)
+    seeds = list(seed) if isinstance(seed, (list, tuple)) else None
+    first = seeds[0] if seeds else seed
+    noise = [ObservationNoise(noise_std, seed=first)] if noise_std > 0 else []
+    env = make_env(task_cfg, seed=first, reward=reward, observation_transforms=noise, seeds=seeds,
+                   first_episode_fractions=first_episode_fractions)
     env.reset()  # settles the grasp and plans the stick
     env.append_transform(residual_for(env, agent.control, agent.arm_scale, agent.scratch_arm_scale,
                                       agent.hand_scale, planner))
@@ -271,23 +277,17 @@ TRAINING_KEYS = ("observation", "reward")
 
 
 def make_worker_env(task_cfg, reward: dict, agent: AgentConfig, planner=None, noise_std: float = 0.0,
-                    seed: int = 0):
-    """One training stage as a worker steps it: ``make_agent_env`` giving out only what training reads."""
+                    seed: int | list[int] = 0, first_episode_fractions: list[float] | None = None):
+    """A worker's training stages (one seed, or a list: a ``StageBatch``) as the worker steps them:
+    ``make_agent_env`` giving out only what training reads."""
     from torchrl.envs import RemoveEmptySpecs, SelectTransform
 
     from dexdrummer.envs.keys import CONTACT_SWITCH_KEY
 
-    env = make_agent_env(task_cfg, reward, agent, planner, noise_std, seed)
+    env = make_agent_env(task_cfg, reward, agent, planner, noise_std, seed, first_episode_fractions)
     env.append_transform(SelectTransform(*TRAINING_KEYS, CONTACT_SWITCH_KEY))
     env.append_transform(RemoveEmptySpecs())  # the emptied "info" and "reward_terms"
     return env
-
-
-def _serial_envs(factory, seeds: list[int]):
-    """One worker's environments, stepped one after the other in that worker."""
-    from torchrl.envs import SerialEnv
-
-    return SerialEnv(len(seeds), factory, create_env_kwargs=[{"seed": s} for s in seeds])
 
 
 def make_training_env(task_cfg, reward: dict, agent: AgentConfig, planner=None, noise_std: float = 0.0,
@@ -308,21 +308,26 @@ def make_training_env(task_cfg, reward: dict, agent: AgentConfig, planner=None, 
         env = factory(seed=seed)  # a TransformedEnv already
     else:
         # One factory for all workers, seeds as its keyword arguments: TorchRL then reads the specs
-        # from a single instance (a list of distinct factories made it build every one in this process).
-        if k > 1:
-            worker, kwargs = (functools.partial(_serial_envs, factory),
-                              [{"seeds": [seed + i * k + j for j in range(k)]} for i in range(w)])
-        else:
-            worker, kwargs = factory, [{"seed": seed + i} for i in range(w)]
+        # from a single instance (a list of distinct factories made it build every one in this
+        # process), here a worker's env of one stage (spec_kwargs).
+        # A worker's k stages are one StageBatch, stepped in turn under one chain of transforms
+        # (stage_batch.py: a SerialEnv of k transformed stages paid the chain k times), their
+        # first episodes cut at i / num_envs of the song with agent.stagger_starts.
+        n = w * k
+        kwargs = [{"seed": [seed + i * k + j for j in range(k)],
+                   "first_episode_fractions": [(i * k + j) / n if agent.stagger_starts else 0.0 for j in range(k)]}
+                  for i in range(w)]
         # Threads: a worker only simulates (MuJoCo is single-threaded, torch there does small per-step
         # tensor work, where intra-op threads only contend for the cores the other workers need), so
         # worker_threads (1). The collecting process runs the policy on a batch of num_envs and the
         # parent-side transforms: small batches, where torch's thread pool costs more than it gives
         # and steals cores from the workers (6.5 ms vs 0.1 ms per 512-wide layer at batch 1 under
         # load), so collector_threads (1). The learner takes more while the workers wait (ppo.py).
-        env = TransformedEnv(SleepyParallelEnv(w, worker, mp_start_method="fork", create_env_kwargs=kwargs,
+        env = TransformedEnv(SleepyParallelEnv(w, factory, mp_start_method="fork", create_env_kwargs=kwargs,
                                                num_threads=agent.collector_threads,
-                                               num_sub_threads=agent.worker_threads))
+                                               num_sub_threads=agent.worker_threads,
+                                               spec_kwargs={"seed": [seed], "first_episode_fractions": [0.0]},
+                                               spec_batch=k))
     # The contact switch is part of every stage's input (its state): worker processes receive the
     # parent's buffer of it, False unless something sets it, so a run without a curriculum trained
     # with the sticks passing through the kit throughout (measured: the same rewards as contact off).

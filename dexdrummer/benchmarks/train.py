@@ -15,8 +15,8 @@ environments (the policy, the parent-side transforms and the collector's bookkee
 data: a batch env that returns preallocated tensors), and ``projected_frames_per_s_64_cores`` the
 smaller of 64 cores' physics limit x this machine's collection efficiency and 1e6 / that cost.
 
-Runs the ``cpu`` preset (its workers and environments, the paper's 3 x 512 networks) on the
-exercise; ``agent.*`` overrides change the layout (``agent.num_workers=2 agent.envs_per_worker=4``).
+Runs the ``cpu`` preset (its workers, environments and batches, the paper's 3 x 512 networks) on
+the exercise; ``agent.*`` overrides change the layout (``agent.num_workers=2 agent.envs_per_worker=4``).
 """
 
 from __future__ import annotations
@@ -26,22 +26,24 @@ import time
 # curriculum_frames=0: the sticks meet the kit, as in all but a run's first 10k frames (with contact
 # off the steps are cheaper and say nothing about the rest of the run).
 DEFAULTS = ["preset=cpu", "task=unimanual_exercise", "song=exercise_120", "randomization=paper",
-            "agent.frames_per_batch=1024", "agent.minibatch_size=256", "agent.curriculum_frames=0"]
+            "agent.curriculum_frames=0"]
 BATCHES = 3
 PROJECTED_CORES = 64
 PARENT_BATCH = 1024
 RAW_FRAMES = 400  # control steps of the plan recorded for the raw replay (20 s of the exercise)
 
 
-def play_plan_env(task_cfg, planner=None, seed: int = 0):
-    """One stage playing the planner's plan (``control=planner_only``: the policy's zero action is
-    the nominal command): what training steps, without its rewards, noise, curriculum or policy."""
+def play_plan_env(task_cfg, planner=None, seed: int | list[int] = 0):
+    """One stage (a list of seeds: a ``StageBatch`` of them, as a training worker steps them)
+    playing the planner's plan (``control=planner_only``: the policy's zero action is the nominal
+    command): what training steps, without its rewards, noise, curriculum or policy."""
     from torchrl.envs import TransformedEnv
 
     from dexdrummer.agents.residual import residual_for
-    from dexdrummer.envs.torchrl_env import make_env
+    from dexdrummer.envs.stage_batch import StageBatch
+    from dexdrummer.envs.torchrl_env import DrumEnv
 
-    env = make_env(task_cfg, seed=seed, transforms=False)
+    env = StageBatch(task_cfg, list(seed)) if isinstance(seed, (list, tuple)) else DrumEnv(task_cfg, seed=seed)
     env.reset()  # settles the grasp and plans the stick
     return TransformedEnv(env, residual_for(env, "planner_only", planner=planner))
 
@@ -88,16 +90,15 @@ def _bare_frames_per_s(task_cfg, agent, planner, frames: int) -> float:
     import functools
 
     import torch
-    from torchrl.envs import SerialEnv
 
     from dexdrummer.envs.keys import CONTACT_SWITCH_KEY
     from dexdrummer.envs.torchrl_env import SleepyParallelEnv
 
     w, k = agent.num_workers, agent.envs_per_worker
-    bare = functools.partial(play_plan_env, task_cfg, planner)
-    worker = functools.partial(SerialEnv, k, bare) if k > 1 else bare
-    env = SleepyParallelEnv(w, worker, mp_start_method="fork", num_threads=agent.collector_threads,
-                            num_sub_threads=agent.worker_threads)
+    seeds = [{"seed": [i * k + j for j in range(k)]} for i in range(w)]  # as training's workers
+    env = SleepyParallelEnv(w, functools.partial(play_plan_env, task_cfg, planner), mp_start_method="fork",
+                            create_env_kwargs=seeds, num_threads=agent.collector_threads,
+                            num_sub_threads=agent.worker_threads, spec_kwargs={"seed": [0]}, spec_batch=k)
     try:
         env.set_seed(0)
         td = env.reset()

@@ -84,8 +84,12 @@ def build_score(cfg: TaskConfig, piece_names: tuple[str, ...]) -> tuple[Score, d
 class SongTask(composer.Task):
     """Play a score on the kit with one or two arms."""
 
-    def __init__(self, cfg: TaskConfig):
+    def __init__(self, cfg: TaskConfig, settled_from: "SongTask | None" = None):
+        """``settled_from``: a task of the same config whose settled grasp and plan this one takes
+        instead of settling again (a ``StageBatch``'s stages: the settle, its inverse kinematics
+        above all, was 0.66 of the 0.8 s a stage took to build; it depends only on the model)."""
         self.cfg = cfg
+        self._settled_from = settled_from
         self.n_hands = cfg.n_hands
         self.layout = load_kit_layout(cfg.kit)
         self.score, self.dropped_hits = build_score(cfg, self.layout.piece_names)
@@ -444,6 +448,13 @@ class SongTask(composer.Task):
         # The settled grasp depends only on the model, so a recompiled copy of the same model
         # (composer compiles again at the first reset) reuses it.
         self._bind(physics)
+        source = self._settled_from
+        if self._settled is None and source is not None and source._settled is not None:
+            if source.cfg != self.cfg:
+                raise ValueError("a settled grasp comes only from a task of the same config")
+            self._settled, self.plan = source._settled, source.plan
+            self._settled_model_arrays = source._settled_model_arrays
+            self._settled_gain, self._settled_bias = source._settled_gain, source._settled_bias
         if self._settled is None or self._settled.qpos.shape != physics.data.qpos.shape:
             self._settled = self._settle(physics)
             self.plan = self._make_plan(physics)

@@ -33,10 +33,10 @@ _TORCH_DTYPE = {np.float32: torch.float32, np.int64: torch.int64, bool: torch.bo
 class DrumEnv(EnvBase):
     """One composer ``SongTask`` episode after another, as tensordicts."""
 
-    def __init__(self, cfg: TaskConfig, seed: int | None = None, device: str = "cpu"):
+    def __init__(self, cfg: TaskConfig, seed: int | None = None, device: str = "cpu", settled_from=None):
         super().__init__(device=device, batch_size=torch.Size([]))
         self.cfg = cfg
-        self._env = make_composer_env(cfg, seed=seed)
+        self._env = make_composer_env(cfg, seed=seed, settled_from=settled_from)
         self.task = self._env.task
         dims = self.task.observation_dims()
         obs = {k: Unbounded(shape=(dims[k],), dtype=torch.float32, device=device) for k in OBSERVATION_KEYS}
@@ -77,23 +77,34 @@ class DrumEnv(EnvBase):
     def physics(self):
         return self._env.physics
 
-    def _observation(self) -> dict[str, torch.Tensor]:
-        """The observations and ``"info"`` now, as tensors."""
-        # One float32 buffer per step (a new one: the last step's tensordict may still be held),
-        # split into views: far cheaper than a tensor per key.
+    def observation_arrays(self) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """This step's observations and float infos as one new float32 vector (``tensors_of`` cuts it
+        into keys; a new one each step: the last step's tensordict may still be held), and
+        the other infos as arrays of their own dtypes and shapes."""
         physics = self._env.physics
         info = self.task.info(physics)
         floats = np.concatenate([*self.task.observation_parts(physics),
                                  *(np.ravel(info[k]) for k in self._info_float_keys)], dtype=np.float32)
+        others = {k: np.asarray(info[k], dtype=self._info_shapes[k][1]).reshape(self._info_shapes[k][0])
+                  for k in self._info_other_keys}
+        return floats, others
+
+    def tensors_of(self, floats: np.ndarray, others: Mapping[str, np.ndarray]) -> dict[str, Any]:
+        """The observations and ``"info"`` as tensors: views of ``floats`` (one stage's vector, or
+        a (stages, n) stack of them) and ``others`` (each with the same leading stage axis or none)."""
         # (numpy slices made tensors cost half of torch.split and view on this hot path)
+        lead = floats.shape[:-1]
         n = len(OBSERVATION_KEYS)
-        out = {k: torch.from_numpy(floats[s]) for k, s in zip(OBSERVATION_KEYS, self._float_slices)}
-        out["info"] = {k: torch.from_numpy(floats[s].reshape(self._info_shapes[k][0]))
+        out = {k: torch.from_numpy(floats[..., s]) for k, s in zip(OBSERVATION_KEYS, self._float_slices)}
+        out["info"] = {k: torch.from_numpy(floats[..., s].reshape(*lead, *self._info_shapes[k][0]))
                        for k, s in zip(self._info_float_keys, self._float_slices[n:])}
         for k in self._info_other_keys:
-            out["info"][k] = torch.from_numpy(np.asarray(info[k], dtype=self._info_shapes[k][1])
-                                              .reshape(self._info_shapes[k][0]))
+            out["info"][k] = torch.from_numpy(others[k])
         return out
+
+    def _observation(self) -> dict[str, Any]:
+        """The observations and ``"info"`` now, as tensors."""
+        return self.tensors_of(*self.observation_arrays())
 
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs: Any) -> TensorDictBase:
         self._env.reset()
@@ -103,17 +114,22 @@ class DrumEnv(EnvBase):
                            CONTACT_SWITCH_KEY: torch.tensor([self.task.stick_kit_contact])},
                           batch_size=self.batch_size, device=self.device)
 
-    def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
-        action = tensordict.get("action").detach().cpu().numpy().astype(np.float64)
+    def advance(self, action: np.ndarray, contact: bool | None) -> tuple[bool, bool, bool]:
+        """One control step of the stage on a stage action in [-1, 1] (float64), the contact
+        curriculum's switch first if given: (done, terminated, truncated)."""
         physics = self._env.physics
-        contact = tensordict.get(CONTACT_SWITCH_KEY, None)  # the contact curriculum's switch, if any
-        if contact is not None and bool(contact.reshape(-1)[0]) != self.task.stick_kit_contact:
-            self.task.set_stick_kit_contact(physics, bool(contact.reshape(-1)[0]))
+        if contact is not None and contact != self.task.stick_kit_contact:
+            self.task.set_stick_kit_contact(physics, contact)
         # The task's own control step (its composer hooks, MuJoCo stepped directly): see
         # SongTask.control_step for why composer's step loop is bypassed here.
         done = self.task.control_step(physics, action, self._env.random_state)
         terminated = bool(done and self.task.should_terminate_episode(physics))
-        truncated = bool(done and not terminated)
+        return done, terminated, bool(done and not terminated)
+
+    def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
+        action = tensordict.get("action").detach().cpu().numpy().astype(np.float64)
+        contact = tensordict.get(CONTACT_SWITCH_KEY, None)  # the contact curriculum's switch, if any
+        done, terminated, truncated = self.advance(action, None if contact is None else bool(contact.reshape(-1)[0]))
         return TensorDict({**self._observation(),
                            "reward": torch.zeros(1, dtype=torch.float32),
                            "done": torch.tensor([done]), "terminated": torch.tensor([terminated]),
@@ -131,13 +147,21 @@ class DrumEnv(EnvBase):
 
 
 def make_env(cfg: Mapping[str, Any] | TaskConfig, seed: int | None = None, transforms: bool = True,
-             reward: Mapping[str, Any] | None = None, observation_transforms=()) -> EnvBase:
+             reward: Mapping[str, Any] | None = None, observation_transforms=(),
+             seeds: list[int] | None = None, first_episode_fractions: list[float] | None = None) -> EnvBase:
     """The whole environment of a task config: the stage with its observations concatenated
     into ``"observation"`` (the named keys stay), and with ``reward`` (a
     ``conf/reward`` mapping) its reward terms. ``observation_transforms`` (e.g. observation
-    noise) act on the named observations before they are concatenated."""
+    noise) act on the named observations before they are concatenated. ``seeds`` (instead of
+    ``seed``): a ``StageBatch`` of one stage per seed, the transforms acting on the batch
+    (``first_episode_fractions``: see ``StageBatch``)."""
     task_cfg = cfg if isinstance(cfg, TaskConfig) else TaskConfig.from_dict(cfg)
-    env = DrumEnv(task_cfg, seed=seed)
+    if seeds is not None:
+        from dexdrummer.envs.stage_batch import StageBatch
+
+        env = StageBatch(task_cfg, seeds, first_episode_fractions=first_episode_fractions)
+    else:
+        env = DrumEnv(task_cfg, seed=seed)
     if not transforms:
         return env
     env = TransformedEnv(env)
@@ -172,6 +196,24 @@ class SleepyParallelEnv(ParallelEnv):
     """
 
     _POLL_S = (5e-4, 1e-3)  # the poll period's bounds
+
+    def __init__(self, *args, spec_kwargs: Mapping[str, Any] | None = None, spec_batch: int | None = None, **kwargs):
+        # spec_kwargs / spec_batch: the workers' specs read from an env built with spec_kwargs
+        # (one stage of a worker's StageBatch), its batch [1] expanded to [spec_batch]; without
+        # them TorchRL builds a whole worker's env in this process only to read them (512 stages
+        # for preset=paper on two cores).
+        self._spec_kwargs, self._spec_batch = spec_kwargs, spec_batch
+        super().__init__(*args, **kwargs)
+
+    def _get_metadata(self, create_env_fn, create_env_kwargs):
+        if self._spec_kwargs is None or not self._single_task:
+            return super()._get_metadata(create_env_fn, create_env_kwargs)
+        from torchrl.envs.env_creator import get_env_metadata
+
+        one = get_env_metadata(create_env_fn[0], dict(self._spec_kwargs), env_validator=self._validate_worker_env)
+        if tuple(one.batch_size) != (1,):
+            raise RuntimeError(f"spec_kwargs must build a batch of one stage, not {tuple(one.batch_size)}")
+        self._set_metadata(one.expand(self._spec_batch))
     _POLL_OF_WAIT = 1 / 10
     _HISTORY = 16
     _HEALTH_EVERY_S = 1.0  # how often the wait looks for a dead worker

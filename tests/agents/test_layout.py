@@ -34,7 +34,10 @@ def test_the_layout_resolves_workers_and_environments(monkeypatch):
     a = _agent("agent.num_workers=2", "agent.envs_per_worker=4", "agent.frames_per_batch=64", "agent.minibatch_size=32")
     assert (a.num_workers, a.envs_per_worker, a.num_envs) == (2, 4, 8)
     a = _agent("preset=cpu")
-    assert (a.num_workers, a.envs_per_worker) == (2, 1)  # today's two worker processes
+    assert (a.num_workers, a.envs_per_worker) == (4, 8)  # 32 environments, the largest divisor up to the 6 cores
+    monkeypatch.setattr(setup, "cores", lambda: 2)
+    a = _agent("preset=cpu")
+    assert (a.num_workers, a.envs_per_worker) == (2, 16)  # this machine's layout
     with pytest.raises(ConfigError, match="multiple of num_workers"):
         _agent("agent.num_envs=6", "agent.num_workers=4")
     with pytest.raises(ConfigError, match="device must be"):

@@ -1,4 +1,0 @@
-- song=rock_easy
-- grasp=fixed
-- seed=1
-- scale/fixed_vs_reactive=cpu
