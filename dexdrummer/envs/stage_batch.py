@@ -2,9 +2,10 @@
 
 A training worker steps ``agent.envs_per_worker`` stages. As a ``SerialEnv`` of single-stage
 ``TransformedEnv``s, every stage paid TorchRL's per-step machinery and every transform (rewards,
-noise, the residual action, key selection) on its own: 1.7 ms a step on top of 2.3 ms of physics
-(the exercise, this machine idle, session 10). Here the stages are stepped one after another in
-one ``EnvBase`` of batch ``[k]``, and the transforms above it run once per step on the whole batch.
+noise, the residual action, key selection) on its own: 5.0-5.3 ms a frame for 4 stages, of which
+2.3 ms physics (the exercise in-process, this two-core machine idle). Here the stages are stepped
+one after another in one ``EnvBase`` of batch ``[k]`` and the transforms above it run once per step
+on the whole batch: 3.8-4.0 ms a frame for 4 stages, 3.2 for 16.
 """
 
 from __future__ import annotations
