@@ -1,17 +1,19 @@
 """Which hand plays which hit: an exact dynamic programme over the hit sequence.
 
 Simultaneous hits go to different hands, no hand strikes again sooner than
-``min_interval_s`` after its last stroke, and among the assignments that play
-the most hits the programme picks the one with the least cost: the distance
-each stick travels between strike points, plus a penalty for every hit played
-with the hands crossed (the right hand left of the left hand) and a small one
-for a hand playing on the far side of the kit. Hits that no assignment can play
-(a third hit at once, or hits faster than two hands allow) are dropped and
-reported by piece.
+``min_interval_s`` after its last stroke nor travels to its next strike point
+faster than ``max_travel_speed`` (straight line, strike point to strike point),
+and among the assignments that play the most hits the programme picks the one
+with the least cost: the distance each stick travels between strike points,
+plus a penalty for every hit played with the hands crossed (the right hand left
+of the left hand) and a small one for a hand playing on the far side of the
+kit. Hits that no assignment can play (a third hit at once, or hits faster than
+two hands allow) are dropped and reported by piece.
 
 The state after each hit is the last hit of each hand; a hand whose last stroke
-is older than ``min_interval_s`` only matters through where it is, so such
-states are merged, which keeps the programme small and exact.
+is older than both ``min_interval_s`` and the time to cross the kit at
+``max_travel_speed`` only matters through where it is, so such states are
+merged, which keeps the programme small and exact.
 """
 
 from __future__ import annotations
@@ -32,6 +34,12 @@ DROP_COST = 1e6  # a dropped hit outweighs any travel: the programme plays as ma
 @dataclass(frozen=True)
 class HandCosts:
     min_interval_s: float = 0.15  # a hand's fastest repeat after the tempo factor (about 6.7 strokes/s)
+    # m/s, the fastest a hand's stick may travel from one strike point to its next (None: no
+    # limit). The 22 songs of play-all ask for at most 1.63 (jazz_hard; every other one below
+    # 1.1), and play with their sticks held throughout; a Groove pop file at its own tempo
+    # (142 BPM, tempo_scale=1) asked for 2-5.4 m/s on 72 moves and lost both sticks to them, 4.5 s
+    # in, without touching anything: its plan's tips then ran at 4-7 m/s.
+    max_travel_speed: float | None = 1.75
     chord_window_s: float = 1e-6  # hits closer than this are simultaneous
     travel_per_m: float = 1.0
     crossing: float = 0.5  # per hit played with the hands crossed
@@ -76,13 +84,24 @@ def assign_hands(score: Score, strike_points: Mapping[str, tuple[float, float, f
     def where(last: int, hand: int) -> np.ndarray:
         return start_pos[hand] if last < 0 else pos[last]
 
+    speed = costs.max_travel_speed
+    # After this long a hand can reach any strike point in time: only where it is matters then.
+    span = float(np.max(np.linalg.norm(pos[:, None] - pos[None], axis=-1))) if n else 0.0
+    settled_s = max(costs.min_interval_s, span / speed if speed else 0.0)
+
     def key(last_r: int, last_l: int, t_now: float) -> tuple:
-        # A hand idle for longer than its minimum interval is only a position: merge such states.
+        # A hand idle for longer than settled_s is only a position: merge such states.
         def part(last: int) -> tuple:
-            if last >= 0 and t_now - times[last] < costs.min_interval_s:
+            if last >= 0 and t_now - times[last] < settled_s:
                 return ("busy", last)
             return ("idle", pieces[last] if last >= 0 else None)
         return part(last_r), part(last_l)
+
+    def reachable(last: int, i: int, t: float) -> bool:
+        # From the start the first stroke has the lead-in to get there: no travel limit.
+        if last < 0 or speed is None:
+            return True
+        return float(np.linalg.norm(pos[i] - pos[last])) <= speed * (t - times[last]) + 1e-9
 
     # states: key -> (cost, last_r, last_l, assignment as a tuple of (hit, hand) pairs)
     states: dict[tuple, tuple[float, int, int, tuple]] = {key(-1, -1, -np.inf): (0.0, -1, -1, ())}
@@ -101,7 +120,8 @@ def assign_hands(score: Score, strike_points: Mapping[str, tuple[float, float, f
             # Every way to give this event's hits to the hands: each hit to R, L or dropped,
             # no hand twice.
             for choice in _choices(len(event)):
-                if any(h >= 0 and not ready[h] for h in choice):
+                if any(h >= 0 and not (ready[h] and reachable(last_r if h == RIGHT else last_l, i, t))
+                       for i, h in zip(event, choice)):
                     continue
                 c = cost + DROP_COST * sum(h < 0 for h in choice)
                 lr, ll = last_r, last_l

@@ -30,6 +30,10 @@ def brute_force_cost(score, costs):
                     ok = False
                     break
                 p = np.array(POINTS[pieces[i]])
+                if (last[h] >= 0 and costs.max_travel_speed is not None
+                        and np.linalg.norm(p - where[h]) > costs.max_travel_speed * (times[i] - times[last[h]]) + 1e-9):
+                    ok = False  # faster than a hand may travel between strike points
+                    break
                 cost += np.linalg.norm(p - where[h])
                 if (h == RIGHT and p[1] > 0) or (h == LEFT and p[1] < 0):
                     cost += costs.far_side
@@ -43,8 +47,9 @@ def brute_force_cost(score, costs):
     return best
 
 
+@pytest.mark.parametrize("speed", [None, 1.75, 1.0])
 @pytest.mark.parametrize("seed", range(8))
-def test_the_programme_is_exact(seed):
+def test_the_programme_is_exact(seed, speed):
     rng = np.random.default_rng(seed)
     n = 6
     times = np.sort(rng.choice(np.arange(0, 2.0, 0.1), size=n, replace=False))
@@ -52,9 +57,28 @@ def test_the_programme_is_exact(seed):
         times[2] = times[1]  # a chord
     pieces = rng.choice(list(POINTS), size=n).tolist()
     score = Score.from_arrays(times, pieces)
-    costs = HandCosts()
+    costs = HandCosts(max_travel_speed=speed)
     result = assign_hands(score, POINTS, START, costs)
     assert result.cost + 1e6 * result.n_dropped == pytest.approx(brute_force_cost(score, costs), abs=1e-6)
+
+
+def test_no_hand_travels_faster_than_its_limit_and_what_is_left_is_dropped():
+    # Hi-hat, ride and floor tom, far apart, in turn in 16ths at 142 BPM: unlimited, each hand
+    # crosses the kit every other 16th (a Groove pop file at its own tempo asked 2-5.4 m/s so).
+    t = np.arange(24) * 60 / 142 / 4
+    cycle = ["hihat", "ride", "tom_floor"]
+    score = Score.from_arrays(t, [cycle[k % 3] for k in range(len(t))])
+    unlimited = assign_hands(score, POINTS, START, HandCosts(max_travel_speed=None))
+    assert unlimited.n_dropped == 0
+    for speed in (1.75, 1.0):
+        result = assign_hands(score, POINTS, START, HandCosts(max_travel_speed=speed))
+        for hand in (RIGHT, LEFT):
+            idx = np.flatnonzero(result.hand_of_hit == hand)
+            p = np.array([POINTS[score.hits[i].piece] for i in idx])
+            v = np.linalg.norm(np.diff(p, axis=0), axis=1) / np.diff(score.times[idx])
+            assert len(idx) > 4 and (v <= speed + 1e-6).all()
+        # One piece of the three is left out: each hand keeps to one of the other two.
+        assert result.n_dropped == 8 and len(result.dropped_by_piece) == 1
 
 
 def test_simultaneous_hits_use_both_hands():
