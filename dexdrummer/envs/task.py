@@ -523,7 +523,7 @@ class SongTask(composer.Task):
         if self.n_hands == 2:
             self.hands_of_hits = assign_hands(self.score, points, (tuple(tips[0]), tuple(tips[1])))
         else:
-            self.hands_of_hits = assign_one_hand(self.score)
+            self.hands_of_hits = assign_one_hand(self.score, strike_points=points)
         if self.hands_of_hits.n_dropped:
             log.warning("%d hits no hand can play are left out of the plan: %s", self.hands_of_hits.n_dropped,
                         self.hands_of_hits.dropped_by_piece)

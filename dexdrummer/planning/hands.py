@@ -149,13 +149,20 @@ def assign_hands(score: Score, strike_points: Mapping[str, tuple[float, float, f
     return HandAssignment(hand_of_hit, dict(dropped), float(best_cost - DROP_COST * n_dropped))
 
 
-def assign_one_hand(score: Score, costs: HandCosts = HandCosts()) -> HandAssignment:
-    """Every hit to the one hand, dropping those sooner than ``min_interval_s`` after the last kept."""
+def assign_one_hand(score: Score, costs: HandCosts = HandCosts(),
+                    strike_points: Mapping[str, tuple[float, float, float]] | None = None) -> HandAssignment:
+    """Every hit to the one hand, dropping those sooner than ``min_interval_s`` after the last kept
+    and, with ``strike_points``, those it cannot reach from the last kept at ``max_travel_speed``."""
     hand_of_hit = np.full(len(score), -1, dtype=np.int64)
-    last = -np.inf
-    for i, t in enumerate(score.times):
-        if t - last >= costs.min_interval_s - 1e-9:
-            hand_of_hit[i], last = RIGHT, t
+    last, last_point = -np.inf, None
+    speed = costs.max_travel_speed if strike_points is not None else None
+    for i, (t, hit) in enumerate(zip(score.times, score)):
+        point = np.asarray(strike_points[hit.piece]) if strike_points is not None else None
+        if t - last < costs.min_interval_s - 1e-9:
+            continue
+        if speed is not None and last_point is not None and np.linalg.norm(point - last_point) > speed * (t - last) + 1e-9:
+            continue
+        hand_of_hit[i], last, last_point = RIGHT, t, point
     dropped = Counter(h.piece for i, h in enumerate(score) if hand_of_hit[i] < 0)
     return HandAssignment(hand_of_hit, dict(dropped), 0.0)
 

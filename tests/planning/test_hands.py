@@ -7,7 +7,7 @@ import pytest
 
 from dexdrummer.kit import load_kit_layout
 from dexdrummer.music import Score, get_song
-from dexdrummer.planning.hands import LEFT, RIGHT, HandCosts, assign_hands
+from dexdrummer.planning.hands import LEFT, RIGHT, HandCosts, assign_hands, assign_one_hand
 
 LAYOUT = load_kit_layout("full")
 POINTS = {p: LAYOUT.pieces[p].strike_point for p in LAYOUT.piece_names}
@@ -104,6 +104,16 @@ def test_what_cannot_be_played_is_dropped_and_reported():
     burst = Score.from_arrays([1.0, 1.04, 1.08], ["snare"] * 3)  # three strokes in 80 ms
     b = assign_hands(burst, POINTS, START)
     assert b.n_dropped == 1 and b.dropped_by_piece == {"snare": 1}
+
+
+def test_one_hand_keeps_its_strokes_apart_and_within_reach():
+    # Snare and floor tom (0.46 m apart) in turn every 0.2 s: 2.3 m/s between them.
+    score = Score.from_arrays(np.arange(8) * 0.2, ["snare", "tom_floor"] * 4)
+    assert assign_one_hand(score).n_dropped == 0  # without strike points: only the repeat interval
+    limited = assign_one_hand(score, strike_points=POINTS)
+    assert limited.hand_of_hit.tolist() == [RIGHT, -1] * 4  # the floor tom is never within reach in time
+    slow = Score.from_arrays(np.arange(8) * 0.4, ["snare", "tom_floor"] * 4)  # 1.15 m/s
+    assert assign_one_hand(slow, strike_points=POINTS).n_dropped == 0
 
 
 def test_a_whole_song_is_assigned_quickly_and_fully():
