@@ -99,8 +99,8 @@ class StageBatch(EnvBase):
         return self._gather(flags[:, 0], flags[:, 1], flags[:, 2])
 
     def _set_seed(self, seed: int | None) -> int | None:
-        # The stages keep the seeds they were built with, each its own (set_seed(s) seeds stage i
-        # with s + i, as a SerialEnv seeds its environments).
+        # Each stage keeps the seed it was built with until this reseeds stage i with seed + i
+        # (consecutive seeds, as a SerialEnv gives its environments).
         if seed is not None:
             for i, s in enumerate(self.stages):
                 s.set_seed(seed + i)
