@@ -4,7 +4,8 @@ Each figure is drawn when rows of its ablation are present (``ablation`` in a ru
 the sweep files; for runs without it, inferred from the swept keys):
 
 - ``fig_grasp.png`` (the paper's Fig. 5, ``fixed_vs_reactive``): F1 and stick-hold ratio per genre,
-  fixed vs reactive grasp, one panel per difficulty (Easy, Hard; other songs in their own panel);
+  fixed vs reactive grasp, one panel per difficulty (Easy, Hard; other songs in their own panel),
+  the planner alone with each grasp (the same episode) marked on the F1 bars;
 - ``fig_finger_vs_arm.png`` (Fig. 6, ``finger_vs_arm``): trajectory error, F1 and arm energy against
   the exercise's BPM, finger-driven, arm-driven and finger-driven without the contact curriculum;
 - ``fig_arm_control.png`` (the arm-control ablation, ``arm_control``): F1 of planner only, planner +
@@ -140,6 +141,15 @@ def fig_grasp(rows, path: Path) -> bool:
                 mean = [s[0] for s in stats]
                 ax.bar(x + (k - 0.5) * 0.38, mean, 0.38, yerr=[s[1] for s in stats], capsize=3,
                        color=colours[g], label=f"{g} grasp", error_kw={"elinewidth": 1})
+                if metric == "f1":
+                    # What learning started from: the planner alone with the same grasp, same episode.
+                    planner = [[r["planner_only_f1"] for r in sub if r["grasp"] == g and _genre(r) == genre
+                                and r.get("planner_only_f1") is not None] for genre in genres]
+                    for xi, p in zip(x + (k - 0.5) * 0.38, planner):
+                        if p:
+                            labelled = any(line.get_label() == "planner alone" for line in ax.collections)
+                            ax.hlines(float(np.mean(p)), xi - 0.17, xi + 0.17, colors="k", linestyles=":",
+                                      linewidth=1.5, label=None if labelled else "planner alone")
             ax.set_xticks(x, genres, fontsize=8)
             ax.set_xlim(-0.6, len(genres) - 0.4)
             ax.set_ylim(0, 1.08)
