@@ -1,0 +1,4 @@
+- song=funk_hard
+- grasp=fixed
+- seed=0
+- scale/fixed_vs_reactive=cpu

@@ -1,0 +1,4 @@
+- song=rock_easy
+- grasp=fixed
+- seed=0
+- scale/fixed_vs_reactive=cpu

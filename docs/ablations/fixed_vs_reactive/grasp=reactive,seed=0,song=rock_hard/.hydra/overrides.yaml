@@ -1,0 +1,4 @@
+- song=rock_hard
+- grasp=reactive
+- seed=0
+- scale/fixed_vs_reactive=cpu
