@@ -57,6 +57,11 @@ class HandAssignment:
         return int(np.sum(self.hand_of_hit < 0))
 
 
+def _can_travel(frm, to, seconds: float, speed: float | None) -> bool:
+    """Whether a stick tip can go from ``frm`` to ``to`` (straight) in ``seconds`` at ``speed`` (None: any)."""
+    return speed is None or float(np.linalg.norm(np.subtract(to, frm))) <= speed * seconds + 1e-9
+
+
 def _events(times: np.ndarray, window: float) -> list[list[int]]:
     events: list[list[int]] = []
     for i, t in enumerate(times):
@@ -99,9 +104,7 @@ def assign_hands(score: Score, strike_points: Mapping[str, tuple[float, float, f
 
     def reachable(last: int, i: int, t: float) -> bool:
         # From the start the first stroke has the lead-in to get there: no travel limit.
-        if last < 0 or speed is None:
-            return True
-        return float(np.linalg.norm(pos[i] - pos[last])) <= speed * (t - times[last]) + 1e-9
+        return last < 0 or _can_travel(pos[last], pos[i], t - times[last], speed)
 
     # states: key -> (cost, last_r, last_l, assignment as a tuple of (hit, hand) pairs)
     states: dict[tuple, tuple[float, int, int, tuple]] = {key(-1, -1, -np.inf): (0.0, -1, -1, ())}
@@ -160,7 +163,7 @@ def assign_one_hand(score: Score, costs: HandCosts = HandCosts(),
         point = np.asarray(strike_points[hit.piece]) if strike_points is not None else None
         if t - last < costs.min_interval_s - 1e-9:
             continue
-        if speed is not None and last_point is not None and np.linalg.norm(point - last_point) > speed * (t - last) + 1e-9:
+        if last_point is not None and not _can_travel(last_point, point, t - last, speed):
             continue
         hand_of_hit[i], last, last_point = RIGHT, t, point
     dropped = Counter(h.piece for i, h in enumerate(score) if hand_of_hit[i] < 0)
