@@ -309,7 +309,7 @@ def make_training_env(task_cfg, reward: dict, agent: AgentConfig, planner=None, 
     else:
         # One factory for all workers, seeds as its keyword arguments: TorchRL then reads the specs
         # from a single instance (a list of distinct factories made it build every one in this
-        # process), here a worker's env of one stage (spec_kwargs).
+        # process), here a worker's env of one stage (spec_kwargs: the first stage's own arguments).
         # A worker's k stages are one StageBatch, stepped in turn under one chain of transforms
         # (stage_batch.py: a SerialEnv of k transformed stages paid the chain k times), their
         # first episodes cut at i / num_envs of the song with agent.stagger_starts.
@@ -326,7 +326,7 @@ def make_training_env(task_cfg, reward: dict, agent: AgentConfig, planner=None, 
         env = TransformedEnv(SleepyParallelEnv(w, factory, mp_start_method="fork", create_env_kwargs=kwargs,
                                                num_threads=agent.collector_threads,
                                                num_sub_threads=agent.worker_threads,
-                                               spec_kwargs={"seed": [seed], "first_episode_fractions": [0.0]},
+                                               spec_kwargs={key: value[:1] for key, value in kwargs[0].items()},
                                                spec_batch=k))
     # The contact switch is part of every stage's input (its state): worker processes receive the
     # parent's buffer of it, False unless something sets it, so a run without a curriculum trained
