@@ -57,9 +57,9 @@ class HandAssignment:
         return int(np.sum(self.hand_of_hit < 0))
 
 
-def _can_travel(frm, to, seconds: float, speed: float | None) -> bool:
-    """Whether a stick tip can go from ``frm`` to ``to`` (straight) in ``seconds`` at ``speed`` (None: any)."""
-    return speed is None or float(np.linalg.norm(np.subtract(to, frm))) <= speed * seconds + 1e-9
+def _can_travel(distance: float, seconds: float, speed: float | None) -> bool:
+    """Whether a stick tip can go ``distance`` (straight) in ``seconds`` at ``speed`` (None: any)."""
+    return speed is None or distance <= speed * seconds + 1e-9
 
 
 def _events(times: np.ndarray, window: float) -> list[list[int]]:
@@ -89,9 +89,20 @@ def assign_hands(score: Score, strike_points: Mapping[str, tuple[float, float, f
     def where(last: int, hand: int) -> np.ndarray:
         return start_pos[hand] if last < 0 else pos[last]
 
+    # Distances from piece to piece and from each hand's start to each piece, once: the programme
+    # asks for them for every state of every event.
+    kinds = sorted(set(pieces))
+    kind_of = np.array([kinds.index(p) for p in pieces], dtype=np.int64)
+    kind_pos = np.array([strike_points[p] for p in kinds]) if kinds else np.zeros((0, 3))
+    between = np.linalg.norm(kind_pos[:, None] - kind_pos[None], axis=-1)
+    from_start = np.linalg.norm(kind_pos[None] - start_pos[:, None], axis=-1)
+
+    def distance(last: int, hand: int, i: int) -> float:
+        return float(from_start[hand, kind_of[i]] if last < 0 else between[kind_of[last], kind_of[i]])
+
     speed = costs.max_travel_speed
     # After this long a hand can reach any strike point in time: only where it is matters then.
-    span = float(np.max(np.linalg.norm(pos[:, None] - pos[None], axis=-1))) if n else 0.0
+    span = float(between.max()) if n else 0.0
     settled_s = max(costs.min_interval_s, span / speed if speed else 0.0)
 
     def key(last_r: int, last_l: int, t_now: float) -> tuple:
@@ -104,7 +115,7 @@ def assign_hands(score: Score, strike_points: Mapping[str, tuple[float, float, f
 
     def reachable(last: int, i: int, t: float) -> bool:
         # From the start the first stroke has the lead-in to get there: no travel limit.
-        return last < 0 or _can_travel(pos[last], pos[i], t - times[last], speed)
+        return last < 0 or _can_travel(distance(last, RIGHT, i), t - times[last], speed)
 
     # states: key -> (cost, last_r, last_l, assignment as a tuple of (hit, hand) pairs)
     states: dict[tuple, tuple[float, int, int, tuple]] = {key(-1, -1, -np.inf): (0.0, -1, -1, ())}
@@ -131,7 +142,7 @@ def assign_hands(score: Score, strike_points: Mapping[str, tuple[float, float, f
                 for i, h in zip(event, choice):
                     if h < 0:
                         continue
-                    c += costs.travel_per_m * float(np.linalg.norm(pos[i] - where(lr if h == RIGHT else ll, h)))
+                    c += costs.travel_per_m * distance(lr if h == RIGHT else ll, h, i)
                     side = pos[i][1]
                     if (h == RIGHT and side > 0) or (h == LEFT and side < 0):
                         c += costs.far_side
@@ -163,7 +174,7 @@ def assign_one_hand(score: Score, costs: HandCosts = HandCosts(),
         point = np.asarray(strike_points[hit.piece]) if strike_points is not None else None
         if t - last < costs.min_interval_s - 1e-9:
             continue
-        if last_point is not None and not _can_travel(last_point, point, t - last, speed):
+        if last_point is not None and not _can_travel(float(np.linalg.norm(point - last_point)), t - last, speed):
             continue
         hand_of_hit[i], last, last_point = RIGHT, t, point
     dropped = Counter(h.piece for i, h in enumerate(score) if hand_of_hit[i] < 0)
