@@ -98,6 +98,7 @@ def assign_hands(score: Score, strike_points: Mapping[str, tuple[float, float, f
     from_start = np.linalg.norm(kind_pos[None] - start_pos[:, None], axis=-1)
 
     def distance(last: int, hand: int, i: int) -> float:
+        """From ``hand``'s last hit (or its start) to hit ``i``."""
         return float(from_start[hand, kind_of[i]] if last < 0 else between[kind_of[last], kind_of[i]])
 
     speed = costs.max_travel_speed
@@ -115,7 +116,7 @@ def assign_hands(score: Score, strike_points: Mapping[str, tuple[float, float, f
 
     def reachable(last: int, i: int, t: float) -> bool:
         # From the start the first stroke has the lead-in to get there: no travel limit.
-        return last < 0 or _can_travel(distance(last, RIGHT, i), t - times[last], speed)
+        return last < 0 or _can_travel(float(between[kind_of[last], kind_of[i]]), t - times[last], speed)
 
     # states: key -> (cost, last_r, last_l, assignment as a tuple of (hit, hand) pairs)
     states: dict[tuple, tuple[float, int, int, tuple]] = {key(-1, -1, -np.inf): (0.0, -1, -1, ())}
