@@ -272,20 +272,35 @@ def _curves_png(groups: dict, path: Path) -> bool:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(7, 4))
-    for k, runs in sorted(curves.items()):
+    # A colour per condition; with two or more condition keys, one colour per value of the leading
+    # keys and a line style per value of the last (song x grasp: a colour per song, a style per
+    # grasp), so a dozen conditions do not share colours.
+    keys = sorted(curves)
+    styles = ["-", "--", ":", "-."]
+    lasts = sorted({k[-1] for k in keys})
+    split = all(len(k) > 1 for k in keys) and len(lasts) <= len(styles)
+    leads = sorted({k[:-1] if split else k for k in keys})
+    palette = plt.get_cmap("tab10" if len(leads) <= 10 else "tab20").colors
+
+    fig, ax = plt.subplots(figsize=(9, 4))
+    for k in keys:
+        runs = curves[k]
         frames = sorted({f for run in runs for f, _ in run})
         values = np.array([[dict(run).get(f, np.nan) for f in frames] for run in runs])
         mean = np.nanmean(values, axis=0)
-        line, = ax.plot(frames, mean, "o-", label=", ".join(k), markersize=3)
+        colour = palette[leads.index(k[:-1] if split else k) % len(palette)]
+        style = styles[lasts.index(k[-1])] if split else "-"
+        line, = ax.plot(frames, mean, marker="o", linestyle=style, color=colour, label=", ".join(k), markersize=3)
         if len(runs) > 1:
             ax.fill_between(frames, np.nanmin(values, axis=0), np.nanmax(values, axis=0), color=line.get_color(),
                             alpha=0.2)
     ax.set_xlabel("frames")
     ax.set_ylabel("evaluation F1")
-    ax.set_ylim(-0.02, 1.02)
+    # From a tenth below the lowest point (or 0): curves that all sit near 1 stay apart.
+    lowest = min(float(np.nanmin([v for run in runs for _, v in run])) for runs in curves.values())
+    ax.set_ylim(max(0.0, np.floor(lowest * 10 - 1) / 10) - 0.02, 1.02)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc="lower right")
+    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5), handlelength=3.5)
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)

@@ -1,0 +1,4 @@
+- song=jazz_easy
+- grasp=fixed
+- seed=0
+- scale/fixed_vs_reactive=cpu

@@ -1,0 +1,4 @@
+- song=jazz_easy
+- grasp=reactive
+- seed=1
+- scale/fixed_vs_reactive=cpu
