@@ -119,12 +119,12 @@ hydra:
   env: {}
   mode: MULTIRUN
   searchpath:
-  - file:///work/main/conf
+  - file:///work/wt16/conf
   callbacks: {}
   output_subdir: .hydra
   overrides:
     hydra:
-    - hydra.searchpath=[file:///work/main/conf]
+    - hydra.searchpath=[file:///work/wt16/conf]
     - hydra.sweep.dir=/work/main/runs/sweep_residual
     - hydra.sweep.subdir=${hydra.job.override_dirname}
     - hydra.job.chdir=false
@@ -155,7 +155,7 @@ hydra:
   runtime:
     version: 1.3.8
     version_base: '1.3'
-    cwd: /work/main
+    cwd: /work/wt16
     config_sources:
     - path: hydra.conf
       schema: pkg
@@ -163,10 +163,10 @@ hydra:
     - path: dexdrummer
       schema: pkg
       provider: main
-    - path: /work/main/sweeps
+    - path: /work/wt16/sweeps
       schema: file
       provider: command-line
-    - path: /work/main/conf
+    - path: /work/wt16/conf
       schema: file
       provider: hydra.searchpath in command-line
     - path: ''
@@ -301,9 +301,13 @@ agent:
   - 512
   init_log_std: -2.0
   finger_init_log_std: -5.0
+  finger_policy: separate
   lr: 0.0003
-  lr_schedule: constant
+  lr_schedule: adaptive
   lr_end: 0.0
+  lr_bounds:
+  - 1.0e-07
+  - 0.001
   target_kl: 0.02
   critic_warmup_frames: 4096
   clip_epsilon: 0.2
@@ -312,9 +316,10 @@ agent:
   epochs: 4
   minibatch_size: 512
   max_grad_norm: 1.0
-  num_envs: 2
+  num_envs: 32
   num_workers: null
   envs_per_worker: null
+  stagger_starts: true
   worker_threads: 1
   collector_threads: 1
   learner_threads: 1

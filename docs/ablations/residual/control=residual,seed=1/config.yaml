@@ -108,9 +108,13 @@ agent:
   - 512
   init_log_std: -2.0
   finger_init_log_std: -5.0
+  finger_policy: separate
   lr: 0.0003
-  lr_schedule: constant
+  lr_schedule: adaptive
   lr_end: 0.0
+  lr_bounds:
+  - 1.0e-07
+  - 0.001
   target_kl: 0.02
   critic_warmup_frames: 4096
   clip_epsilon: 0.2
@@ -119,9 +123,10 @@ agent:
   epochs: 4
   minibatch_size: 512
   max_grad_norm: 1.0
-  num_envs: 2
+  num_envs: 32
   num_workers: null
   envs_per_worker: null
+  stagger_starts: true
   worker_threads: 1
   collector_threads: 1
   learner_threads: 1

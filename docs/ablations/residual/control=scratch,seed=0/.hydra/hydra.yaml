@@ -119,12 +119,12 @@ hydra:
   env: {}
   mode: MULTIRUN
   searchpath:
-  - file:///work/main/conf
+  - file:///work/wt16/conf
   callbacks: {}
   output_subdir: .hydra
   overrides:
     hydra:
-    - hydra.searchpath=[file:///work/main/conf]
+    - hydra.searchpath=[file:///work/wt16/conf]
     - hydra.sweep.dir=/work/main/runs/sweep_residual
     - hydra.sweep.subdir=${hydra.job.override_dirname}
     - hydra.job.chdir=false
@@ -157,7 +157,7 @@ hydra:
   runtime:
     version: 1.3.8
     version_base: '1.3'
-    cwd: /work/main
+    cwd: /work/wt16
     config_sources:
     - path: hydra.conf
       schema: pkg
@@ -165,10 +165,10 @@ hydra:
     - path: dexdrummer
       schema: pkg
       provider: main
-    - path: /work/main/sweeps
+    - path: /work/wt16/sweeps
       schema: file
       provider: command-line
-    - path: /work/main/conf
+    - path: /work/wt16/conf
       schema: file
       provider: hydra.searchpath in command-line
     - path: ''
