@@ -453,6 +453,7 @@ class SongTask(composer.Task):
             if source.cfg != self.cfg:
                 raise ValueError("a settled grasp comes only from a task of the same config")
             self._settled, self.plan = source._settled, source.plan
+            self.hands_of_hits = source.hands_of_hits  # the finger strokes' nominal reads it
             self._settled_model_arrays = source._settled_model_arrays
             self._settled_gain, self._settled_bias = source._settled_gain, source._settled_bias
         if self._settled is None or self._settled.qpos.shape != physics.data.qpos.shape:

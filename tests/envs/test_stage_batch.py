@@ -116,3 +116,22 @@ def test_staggered_first_episodes_end_early_then_play_whole():
     assert ends[0][0][0] == n and ends[1][1][0] == cut[0] + n and ends[2][1][0] == cut[1] + n  # then whole episodes
     with pytest.raises(ValueError, match="one per seed"):
         StageBatch(cfg, [0, 1], first_episode_fractions=[0.0, 1.0])
+
+
+def test_finger_strokes_play_on_every_stage_of_a_batch():
+    # The stages after the first take its settled grasp and plan; the finger strokes' nominal
+    # also reads its hand assignment (a finger-driven sweep on the 32-environment preset failed
+    # at every run's first reset without it).
+    from dexdrummer.agents.setup import agent_config, make_agent_env, planner_for, reward_config, task_configs
+    from dexdrummer.config import compose
+
+    cfg = compose(["preset=smoke", "task=unimanual_exercise", "song=exercise_120", "drive=finger",
+                   "planner.stroke=fingers", "segment.duration_s=1.0"])
+    agent = agent_config(cfg)
+    task, _, _ = task_configs(cfg)
+    env = make_agent_env(task, reward_config(cfg, agent), agent, planner_for(cfg, agent, task), 0.0, [0, 1])
+    first, second = (s.task for s in env.base_env.stages)
+    assert second.hands_of_hits is first.hands_of_hits
+    td = env.reset()
+    out, _ = _step(env, td, torch.zeros(*env.batch_size, *env.action_spec.shape[len(env.batch_size):]))
+    assert torch.isfinite(out["next", "reward"]).all()
