@@ -120,12 +120,12 @@ hydra:
   env: {}
   mode: MULTIRUN
   searchpath:
-  - file:///work/wt_fva/conf
+  - file:///work/wt16/conf
   callbacks: {}
   output_subdir: .hydra
   overrides:
     hydra:
-    - hydra.searchpath=[file:///work/wt_fva/conf]
+    - hydra.searchpath=[file:///work/wt16/conf]
     - hydra.sweep.dir=/work/main/runs/sweep_finger_vs_arm
     - hydra.sweep.subdir=${hydra.job.override_dirname}
     - hydra.job.chdir=false
@@ -156,7 +156,7 @@ hydra:
   runtime:
     version: 1.3.8
     version_base: '1.3'
-    cwd: /work/wt_fva
+    cwd: /work/wt16
     config_sources:
     - path: hydra.conf
       schema: pkg
@@ -164,10 +164,10 @@ hydra:
     - path: dexdrummer
       schema: pkg
       provider: main
-    - path: /work/wt_fva/sweeps
+    - path: /work/wt16/sweeps
       schema: file
       provider: command-line
-    - path: /work/wt_fva/conf
+    - path: /work/wt16/conf
       schema: file
       provider: hydra.searchpath in command-line
     - path: ''
@@ -302,6 +302,7 @@ agent:
   - 512
   init_log_std: -2.0
   finger_init_log_std: -5.0
+  finger_policy: separate
   lr: 0.0003
   lr_schedule: adaptive
   lr_end: 0.0
@@ -316,9 +317,10 @@ agent:
   epochs: 4
   minibatch_size: 512
   max_grad_norm: 1.0
-  num_envs: 2
+  num_envs: 32
   num_workers: null
   envs_per_worker: null
+  stagger_starts: true
   worker_threads: 1
   collector_threads: 1
   learner_threads: 1

@@ -108,6 +108,7 @@ agent:
   - 512
   init_log_std: -2.0
   finger_init_log_std: -5.0
+  finger_policy: separate
   lr: 0.0003
   lr_schedule: adaptive
   lr_end: 0.0
@@ -122,9 +123,10 @@ agent:
   epochs: 4
   minibatch_size: 512
   max_grad_norm: 1.0
-  num_envs: 2
+  num_envs: 32
   num_workers: null
   envs_per_worker: null
+  stagger_starts: true
   worker_threads: 1
   collector_threads: 1
   learner_threads: 1

@@ -120,12 +120,12 @@ hydra:
   env: {}
   mode: MULTIRUN
   searchpath:
-  - file:///work/wt_fva/conf
+  - file:///work/wt16/conf
   callbacks: {}
   output_subdir: .hydra
   overrides:
     hydra:
-    - hydra.searchpath=[file:///work/wt_fva/conf]
+    - hydra.searchpath=[file:///work/wt16/conf]
     - hydra.sweep.dir=/work/main/runs/sweep_finger_vs_arm
     - hydra.sweep.subdir=${hydra.job.override_dirname}
     - hydra.job.chdir=false
@@ -159,7 +159,7 @@ hydra:
   runtime:
     version: 1.3.8
     version_base: '1.3'
-    cwd: /work/wt_fva
+    cwd: /work/wt16
     config_sources:
     - path: hydra.conf
       schema: pkg
@@ -167,10 +167,10 @@ hydra:
     - path: dexdrummer
       schema: pkg
       provider: main
-    - path: /work/wt_fva/sweeps
+    - path: /work/wt16/sweeps
       schema: file
       provider: command-line
-    - path: /work/wt_fva/conf
+    - path: /work/wt16/conf
       schema: file
       provider: hydra.searchpath in command-line
     - path: ''
