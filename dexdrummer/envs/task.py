@@ -443,6 +443,11 @@ class SongTask(composer.Task):
     def initialize_episode_mjcf(self, random_state):
         pass
 
+    # What _settle and _make_plan leave on the task, all of which a task settled from another takes
+    # (the finger strokes' nominal reads the hand assignment: missing it, every finger-driven
+    # batch of stages failed at its first reset).
+    SETTLED_STATE = ("_settled", "_settled_model_arrays", "_settled_gain", "_settled_bias", "plan", "hands_of_hits")
+
     def after_compile(self, physics, random_state):
         # Composer evaluates observables right after compiling, so bind, settle and plan here.
         # The settled grasp depends only on the model, so a recompiled copy of the same model
@@ -452,10 +457,8 @@ class SongTask(composer.Task):
         if self._settled is None and source is not None and source._settled is not None:
             if source.cfg != self.cfg:
                 raise ValueError("a settled grasp comes only from a task of the same config")
-            self._settled, self.plan = source._settled, source.plan
-            self.hands_of_hits = source.hands_of_hits  # the finger strokes' nominal reads it
-            self._settled_model_arrays = source._settled_model_arrays
-            self._settled_gain, self._settled_bias = source._settled_gain, source._settled_bias
+            for name in self.SETTLED_STATE:
+                setattr(self, name, getattr(source, name))
         if self._settled is None or self._settled.qpos.shape != physics.data.qpos.shape:
             self._settled = self._settle(physics)
             self.plan = self._make_plan(physics)
