@@ -96,10 +96,11 @@ def test_play_with_a_shipped_policy_writes_what_play_writes_and_plays_better_tha
     """``play policy=FILE``: the policy on top of the planner, scored and written as ``play`` is."""
     common = ["song=jazz_hard", "task=bimanual_song", "video=false", "progress=false"]
     assert main(["play", *common, f"out={tmp_path / 'planner'}"]) == 0
-    assert main(["play", *common, "policy=policies/jazz_hard_residual.pt", f"out={tmp_path / 'policy'}"]) == 0
+    # jazz_hard_separate: the reactive grasp's residual that plays today's plan best (README, Training)
+    assert main(["play", *common, "policy=policies/jazz_hard_separate.pt", f"out={tmp_path / 'policy'}"]) == 0
     planner, policy = (tmp_path / "planner", tmp_path / "policy")
     assert sorted(p.name for p in planner.iterdir()) == sorted(p.name for p in policy.iterdir())
     a, b = (json.loads((d / "metrics.json").read_text()) for d in (planner, policy))
-    assert b["checkpoint"] == "policies/jazz_hard_residual.pt" and b["n_reference"] == a["n_reference"]
+    assert b["checkpoint"] == "policies/jazz_hard_separate.pt" and b["n_reference"] == a["n_reference"]
     # The shipped residual policy plays more of the song than the planner alone (README, Training).
     assert b["stick_hold_ratio"] == 1.0 and b["n_matched"] > a["n_matched"] and b["f1"] > a["f1"]

@@ -4,8 +4,8 @@ Thumb and index keep the fulcrum; the other fingers turn the stick about it. A
 stroke is a press profile ``s(t)`` in [0, 1], 1 at a strike and 0 at the top,
 reversing sharply at the strike as the arm's strokes do (``1 - |sin|``, the shape
 that gave one contact per strike in the grasp probe). At a strike each finger's
-flexion joints take the ``strike`` offset of that finger, at the top the ``top``
-offset, in between a blend: a finger that turns the stick tip-down flexes for the
+flexion joints take the ``strike`` offset of that finger (one for all its flexion
+joints or one per joint), at the top the ``top`` offset, in between a blend: a finger that turns the stick tip-down flexes for the
 downstroke, one that turns it tip-up for the upstroke. Which finger does which
 depends on where it meets the shaft, so the offsets belong to a grip
 (``conf/planner/default.yaml`` has those of ``conf/grasps/five_finger.yaml``). The offsets are
@@ -40,7 +40,11 @@ class FingerStrokeParams:
             for finger, rad in dict(getattr(self, side)).items():
                 if finger not in FINGERS:
                     raise ValueError(f"finger stroke {side}: unknown finger {finger!r} (fingers: {', '.join(FINGERS)})")
-                if not abs(float(rad)) <= 1.0:
+                per_joint = np.atleast_1d(np.asarray(rad, dtype=np.float64))
+                if per_joint.ndim != 1 or len(per_joint) not in (1, len(FLEXION[finger])):
+                    raise ValueError(f"finger stroke {side}.{finger}: one offset or one per flexion joint "
+                                     f"({len(FLEXION[finger])}), not {rad}")
+                if not np.all(np.abs(per_joint) <= 1.0):
                     raise ValueError(f"finger stroke {side}.{finger} must be within +-1 rad, not {rad}")
         if not self.max_stroke_s > 0:
             raise ValueError(f"finger stroke max_stroke_s must be positive, not {self.max_stroke_s}")
@@ -52,7 +56,8 @@ def joint_weights(params: FingerStrokeParams) -> tuple[np.ndarray, np.ndarray]:
     for side in (params.strike, params.top):
         w = np.zeros(N_HAND_JOINTS)
         for finger, rad in dict(side).items():
-            w[list(FLEXION[finger])] = float(rad)
+            # One offset for all of a finger's flexion joints, or one per joint (proximal first).
+            w[list(FLEXION[finger])] = np.asarray(rad, dtype=np.float64)
         out.append(w)
     return out[0], out[1]
 

@@ -2,7 +2,8 @@
 
 Simultaneous hits go to different hands, no hand strikes again sooner than
 ``min_interval_s`` after its last stroke nor travels to its next strike point
-faster than ``max_travel_speed`` (straight line, strike point to strike point),
+faster than ``max_travel_speed`` (strike point to strike point, with the climb over
+any surface in the way when the caller gives it),
 and among the assignments that play the most hits the programme picks the one
 with the least cost: the distance each stick travels between strike points,
 plus a penalty for every hit played with the hands crossed (the right hand left
@@ -20,7 +21,7 @@ from __future__ import annotations
 
 from collections import Counter
 from dataclasses import dataclass, field
-from typing import Mapping
+from typing import Callable, Mapping
 
 import numpy as np
 
@@ -35,10 +36,11 @@ DROP_COST = 1e6  # a dropped hit outweighs any travel: the programme plays as ma
 class HandCosts:
     min_interval_s: float = 0.15  # a hand's fastest repeat after the tempo factor (about 6.7 strokes/s)
     # m/s, the fastest a hand's stick may travel from one strike point to its next (None: no
-    # limit). The 22 songs of play-all ask for at most 1.63 (jazz_hard; every other one below
-    # 1.1), and play with their sticks held throughout; a Groove pop file at its own tempo
-    # (142 BPM, tempo_scale=1) asked for 2-5.4 m/s on 72 moves and lost both sticks to them, 4.5 s
-    # in, without touching anything: its plan's tips then ran at 4-7 m/s.
+    # limit), its climb over the kit counted when the caller gives one (``_travel``). Without the
+    # limit play-all's songs ask for at most 2.40 so (jazz_hard; latin_hard 1.68, rock_hard 1.55,
+    # the rest below 1.4); a Groove pop file at its own tempo (142 BPM, tempo_scale=1) asked for
+    # 2-5.4 m/s on 72 straight moves and lost both sticks to them, 4.5 s in, without touching
+    # anything: its plan's tips then ran at 4-7 m/s.
     max_travel_speed: float | None = 1.75
     chord_window_s: float = 1e-6  # hits closer than this are simultaneous
     travel_per_m: float = 1.0
@@ -72,14 +74,31 @@ def _events(times: np.ndarray, window: float) -> list[list[int]]:
     return events
 
 
+Climb = Callable[[np.ndarray, np.ndarray], float]
+
+
+def _travel(a: np.ndarray, b: np.ndarray, climb: Climb | None) -> float:
+    """How far a move from strike point ``a`` to ``b`` goes for the travel limit: the straight line,
+    or, where the move must lift ``climb(a, b)`` over the kit, its peak speed times its duration.
+    The plan flies the line at a constant pace under a half-sine lift, so the tip is fastest as it
+    leaves and lands, rising or falling at pi * lift / duration besides its pace along the line
+    (a move from the ride to the floor tom beneath its rim lifts 0.3 m: counted as a straight one,
+    its tip dived past the rim faster than the arm could follow and knocked the stick out)."""
+    straight = float(np.linalg.norm(np.asarray(b, dtype=np.float64) - np.asarray(a, dtype=np.float64)))
+    lift = float(climb(np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64))) if climb is not None else 0.0
+    return float(np.hypot(straight, np.pi * lift))
+
+
 def assign_hands(score: Score, strike_points: Mapping[str, tuple[float, float, float]],
                  start: tuple[tuple[float, float, float], tuple[float, float, float]],
-                 costs: HandCosts = HandCosts()) -> HandAssignment:
+                 costs: HandCosts = HandCosts(), climb: Climb | None = None) -> HandAssignment:
     """Assigns each hit of ``score`` to the right (0) or left (1) hand, exactly.
 
     Args:
         strike_points: piece name to where its strokes land (world frame; +y is the robot's left).
         start: where the right and left stick tips start.
+        climb: the lift (m) a move from one strike point to another needs to clear the kit
+            (``primitives.clearance_lift``); the travel limit and cost then count it.
     """
     times, pieces = score.times, [PIECES[k] for k in score.piece_indices]
     n = len(times)
@@ -94,7 +113,7 @@ def assign_hands(score: Score, strike_points: Mapping[str, tuple[float, float, f
     kinds = sorted(set(pieces))
     kind_of = np.array([kinds.index(p) for p in pieces], dtype=np.int64)
     kind_pos = np.array([strike_points[p] for p in kinds]) if kinds else np.zeros((0, 3))
-    between = np.linalg.norm(kind_pos[:, None] - kind_pos[None], axis=-1)
+    between = np.array([[_travel(a, b, climb) for b in kind_pos] for a in kind_pos]).reshape(len(kinds), len(kinds))
     from_start = np.linalg.norm(kind_pos[None] - start_pos[:, None], axis=-1)
 
     def distance(last: int, hand: int, i: int) -> float:
@@ -165,9 +184,11 @@ def assign_hands(score: Score, strike_points: Mapping[str, tuple[float, float, f
 
 
 def assign_one_hand(score: Score, costs: HandCosts = HandCosts(),
-                    strike_points: Mapping[str, tuple[float, float, float]] | None = None) -> HandAssignment:
+                    strike_points: Mapping[str, tuple[float, float, float]] | None = None,
+                    climb: Climb | None = None) -> HandAssignment:
     """Every hit to the one hand, dropping those sooner than ``min_interval_s`` after the last kept
-    and, with ``strike_points``, those it cannot reach from the last kept at ``max_travel_speed``."""
+    and, with ``strike_points``, those it cannot reach from the last kept at ``max_travel_speed``
+    (with ``climb``, over the kit as ``assign_hands`` counts it)."""
     hand_of_hit = np.full(len(score), -1, dtype=np.int64)
     last, last_point = -np.inf, None
     speed = costs.max_travel_speed if strike_points is not None else None
@@ -175,7 +196,7 @@ def assign_one_hand(score: Score, costs: HandCosts = HandCosts(),
         point = np.asarray(strike_points[hit.piece]) if strike_points is not None else None
         if t - last < costs.min_interval_s - 1e-9:
             continue
-        if last_point is not None and not _can_travel(float(np.linalg.norm(point - last_point)), t - last, speed):
+        if last_point is not None and not _can_travel(_travel(last_point, point, climb), t - last, speed):
             continue
         hand_of_hit[i], last, last_point = RIGHT, t, point
     dropped = Counter(h.piece for i, h in enumerate(score) if hand_of_hit[i] < 0)

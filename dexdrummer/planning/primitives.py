@@ -84,11 +84,23 @@ def clearance_lift(a: np.ndarray, b: np.ndarray, surfaces: Sequence[Surface], cl
         c, n = np.asarray(s.centre), np.asarray(s.normal)
         rel = line - c
         height = rel @ n
-        inside = np.linalg.norm(rel - height[:, None] * n, axis=1) < s.radius + margin
+        # Over the surface seen from above: the lift is vertical, so whether the lifted path is over
+        # the disc does not depend on the lift (projected along a tilted cymbal's normal, a stretch of
+        # the unlifted line far below the cymbal lands centimetres outside the rim it passes under).
+        inside = np.linalg.norm(rel[:, :2], axis=1) < s.radius + margin
         mask = inside & ~near & (height < clearance)
         if mask.any():
             need = max(need, float(np.max((clearance - height[mask]) / (bump[mask] * max(n[2], 1e-3)))))
     return need
+
+
+def move_climb(surfaces: Sequence[Surface], params: PrimitiveParams = PrimitiveParams()):
+    """``climb(a, b)``: the lift the plan's move from strike point ``a`` to ``b`` takes to clear
+    ``surfaces`` (``clearance_lift``, at most ``max_clearance_lift``), for the hand assignment's
+    travel limit."""
+    def climb(a: np.ndarray, b: np.ndarray) -> float:
+        return min(clearance_lift(a, b, surfaces, params.clearance), params.max_clearance_lift)
+    return climb
 
 
 def _lift(gap_s: float, velocity: int, p: PrimitiveParams) -> float:

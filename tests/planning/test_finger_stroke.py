@@ -47,9 +47,21 @@ def test_offsets_take_each_finger_s_strike_and_top_values():
     assert half[JOINT_NAMES.index("3_3")] == pytest.approx(0.06) and half[JOINT_NAMES.index("2_2")] == pytest.approx(0.075)
 
 
+def test_a_finger_may_take_one_offset_per_flexion_joint():
+    p = FingerStrokeParams(strike={"ring": [0.1, -0.05, 0.0]}, top={"thumb": [0.02, -0.03]})
+    strike, top = finger_offsets(np.array([1.0, 0.0]), p)
+    assert [strike[JOINT_NAMES.index(n)] for n in ("4_2", "4_3", "4_4")] == pytest.approx([0.1, -0.05, 0.0])
+    assert [top[JOINT_NAMES.index(n)] for n in ("1_3", "1_4")] == pytest.approx([0.02, -0.03])
+    assert top[JOINT_NAMES.index("4_2")] == 0.0 and strike[JOINT_NAMES.index("1_3")] == 0.0
+
+
 def test_impossible_stroke_parameters_are_refused():
     with pytest.raises(ValueError, match="strike.ring"):
         FingerStrokeParams(strike={"ring": 2.0})
+    with pytest.raises(ValueError, match="one per flexion joint"):
+        FingerStrokeParams(top={"thumb": [0.1, 0.0, 0.0]})  # the thumb flexes at two joints
+    with pytest.raises(ValueError, match="top.index"):
+        FingerStrokeParams(top={"index": [0.1, 1.5, 0.0]})
     with pytest.raises(ValueError, match="unknown finger"):
         FingerStrokeParams(top={"pinky": 0.1})
     with pytest.raises(ValueError, match="max_stroke_s"):

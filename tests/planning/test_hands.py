@@ -8,14 +8,16 @@ import pytest
 from dexdrummer.kit import load_kit_layout
 from dexdrummer.music import Score, get_song
 from dexdrummer.planning.hands import LEFT, RIGHT, HandCosts, assign_hands, assign_one_hand
+from dexdrummer.planning.primitives import kit_surfaces, move_climb
 
 LAYOUT = load_kit_layout("full")
 POINTS = {p: LAYOUT.pieces[p].strike_point for p in LAYOUT.piece_names}
 START = ((0.57, -0.165, 0.735), (0.57, 0.165, 0.735))
 
 
-def brute_force_cost(score, costs):
-    """The same objective by exhaustion over every R / L / drop assignment (small scores only)."""
+def brute_force_cost(score, costs, climb=None):
+    """The same objective by exhaustion over every R / L / drop assignment (small scores only); with
+    ``climb``, a move between strike points counts as its peak speed times its duration."""
     times, pieces = score.times, [h.piece for h in score]
     best = None
     for choice in itertools.product((RIGHT, LEFT, -1), repeat=len(times)):
@@ -30,11 +32,14 @@ def brute_force_cost(score, costs):
                     ok = False
                     break
                 p = np.array(POINTS[pieces[i]])
+                travel = np.linalg.norm(p - where[h])
+                if climb is not None and last[h] >= 0:
+                    travel = np.hypot(travel, np.pi * climb(where[h], p))
                 if (last[h] >= 0 and costs.max_travel_speed is not None
-                        and np.linalg.norm(p - where[h]) > costs.max_travel_speed * (times[i] - times[last[h]]) + 1e-9):
+                        and travel > costs.max_travel_speed * (times[i] - times[last[h]]) + 1e-9):
                     ok = False  # faster than a hand may travel between strike points
                     break
-                cost += np.linalg.norm(p - where[h])
+                cost += travel
                 if (h == RIGHT and p[1] > 0) or (h == LEFT and p[1] < 0):
                     cost += costs.far_side
                 where[h], last[h] = p, i
@@ -60,6 +65,10 @@ def test_the_programme_is_exact(seed, speed):
     costs = HandCosts(max_travel_speed=speed)
     result = assign_hands(score, POINTS, START, costs)
     assert result.cost + 1e6 * result.n_dropped == pytest.approx(brute_force_cost(score, costs), abs=1e-6)
+    if speed is not None:  # and with the climbs over the kit counted
+        climb = move_climb(kit_surfaces(LAYOUT))
+        result = assign_hands(score, POINTS, START, costs, climb=climb)
+        assert result.cost + 1e6 * result.n_dropped == pytest.approx(brute_force_cost(score, costs, climb), abs=1e-6)
 
 
 def test_no_hand_travels_faster_than_its_limit_and_what_is_left_is_dropped():
@@ -114,6 +123,26 @@ def test_one_hand_keeps_its_strokes_apart_and_within_reach():
     assert limited.hand_of_hit.tolist() == [RIGHT, -1] * 4  # the floor tom is never within reach in time
     slow = Score.from_arrays(np.arange(8) * 0.4, ["snare", "tom_floor"] * 4)  # 1.15 m/s
     assert assign_one_hand(slow, strike_points=POINTS).n_dropped == 0
+
+
+def test_a_move_over_the_kit_counts_its_climb_against_the_travel_limit():
+    # Ride and floor tom in turn every 0.4 s: 0.44 m apart in a straight line (1.1 m/s), but the
+    # floor tom lies beneath the ride's rim, so the plan lifts the tip about 0.3 m over the ride.
+    climb = move_climb(kit_surfaces(LAYOUT))
+    a, b = np.asarray(POINTS["ride"]), np.asarray(POINTS["tom_floor"])
+    # The plan's tip over the move: the line at a constant pace, a half-sine lift over it.
+    t = np.linspace(0, 0.4, 401)[:, None]
+    tip = a + t / 0.4 * (b - a) + climb(a, b) * np.sin(np.pi * t / 0.4) * [0, 0, 1]
+    peak = np.linalg.norm(np.diff(tip, axis=0), axis=1).max() / (t[1, 0] - t[0, 0])
+    assert np.linalg.norm(b - a) / 0.4 < 1.75 < peak
+    score = Score.from_arrays(np.arange(8) * 0.4, ["ride", "tom_floor"] * 4)
+    assert assign_one_hand(score, strike_points=POINTS).n_dropped == 0
+    assert assign_one_hand(score, strike_points=POINTS, climb=climb).hand_of_hit.tolist() == [RIGHT, -1] * 4
+    # Two hands: each keeps to one of the two pieces rather than climbing between them.
+    both = assign_hands(score, POINTS, START, climb=climb)
+    assert both.n_dropped == 0
+    for hand in (RIGHT, LEFT):
+        assert len({score.hits[i].piece for i in np.flatnonzero(both.hand_of_hit == hand)}) == 1
 
 
 def test_a_whole_song_is_assigned_quickly_and_fully():

@@ -89,6 +89,30 @@ def test_a_move_to_the_cymbal_lifts_over_its_rim_not_through_it():
     assert lowest_over_cymbal(stick_plan(*args, params, surfaces)) >= params.clearance - 2e-3
 
 
+def test_a_move_from_the_ride_to_the_drum_beneath_its_rim_passes_over_the_rim():
+    # The tilted ride overhangs the floor tom: the straight line from one strike point to the other
+    # runs through the cymbal, 0.2 m under its plane at the rim. Whether the lifted path is over the
+    # ride is a matter of where it is seen from above (the lift is vertical).
+    surfaces = kit_surfaces(LAYOUT)
+    score = Score.from_arrays([1.0, 1.45], ["ride", "tom_floor"])  # one stroke (a half sine), no wait at the top
+    points = {p: LAYOUT.pieces[p].strike_point for p in LAYOUT.piece_names}
+    start = np.array([points["ride"]]) + [0.0, 0.0, 0.1]
+    params = PrimitiveParams(max_clearance_lift=0.5)
+    ride = LAYOUT.pieces["ride"]
+    c, n = np.asarray(ride.position), np.asarray(ride.normal)
+
+    def lowest_over_ride(plan):
+        tip = plan.tip[0, int(1.0 / DT) + 1:int(1.45 / DT) + 2]
+        over = np.linalg.norm((tip - c)[:, :2], axis=1) < ride.radius + 0.02  # the rim and its margin
+        far = np.minimum(np.linalg.norm((tip - points["ride"])[:, :2], axis=1),
+                         np.linalg.norm((tip - points["tom_floor"])[:, :2], axis=1)) > 0.05
+        return ((tip - c) @ n)[over & far].min()
+
+    args = (score, np.array([0, 0]), points, start, BASES[:1], 60, DT, params)
+    assert lowest_over_ride(stick_plan(*args)) < 0.0  # blind: through the ride
+    assert lowest_over_ride(stick_plan(*args, surfaces)) >= params.clearance - 2e-3
+
+
 def test_clearance_adds_nothing_where_no_surface_is_in_the_way():
     snare = LAYOUT.pieces["snare"]
     above = np.asarray(snare.strike_point) + [0.0, 0.0, 0.05]
