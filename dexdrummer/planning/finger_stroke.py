@@ -5,8 +5,9 @@ stroke is a press profile ``s(t)`` in [0, 1], 1 at a strike and 0 at the top,
 reversing sharply at the strike as the arm's strokes do (``1 - |sin|``, the shape
 that gave one contact per strike in the grasp probe). At a strike each finger's
 flexion joints take the ``strike`` offset of that finger (one for all its flexion
-joints or one per joint), at the top the ``top`` offset, in between a blend: a finger that turns the stick tip-down flexes for the
-downstroke, one that turns it tip-up for the upstroke. Which finger does which
+joints or one per joint), at the top the ``top`` offset, in between a blend: a
+finger that turns the stick tip-down flexes for the downstroke, one that turns it
+tip-up for the upstroke. Which finger does which
 depends on where it meets the shaft, so the offsets belong to a grip
 (``conf/planner/default.yaml`` has those of ``conf/grasps/five_finger.yaml``). The offsets are
 added to the grasp's settled finger targets. No composer imports: the stage
