@@ -111,6 +111,7 @@ agent:
   - 512
   init_log_std: -2.0
   finger_init_log_std: -5.0
+  finger_policy: separate
   lr: 0.0003
   lr_schedule: adaptive
   lr_end: 0.0
@@ -125,9 +126,10 @@ agent:
   epochs: 4
   minibatch_size: 512
   max_grad_norm: 1.0
-  num_envs: 2
+  num_envs: 32
   num_workers: 2
   envs_per_worker: 4
+  stagger_starts: true
   worker_threads: 1
   collector_threads: 1
   learner_threads: 1
@@ -152,7 +154,7 @@ audio:
   enabled: true
   reference: false
   soundfont: null
-progress: false
+progress: true
 grasp: fixed
 control: null
 drive: null
@@ -163,4 +165,4 @@ ablation: null
 resume: null
 checkpoint: null
 seed: 0
-out: /work/main/runs/i15_jazz_hard_fixed
+out: runs/jazz_hard_fixed_s12

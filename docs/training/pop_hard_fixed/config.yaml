@@ -111,6 +111,7 @@ agent:
   - 512
   init_log_std: -2.0
   finger_init_log_std: -5.0
+  finger_policy: separate
   lr: 0.0003
   lr_schedule: adaptive
   lr_end: 0.0
@@ -125,9 +126,10 @@ agent:
   epochs: 4
   minibatch_size: 512
   max_grad_norm: 1.0
-  num_envs: 2
+  num_envs: 32
   num_workers: 2
   envs_per_worker: 4
+  stagger_starts: true
   worker_threads: 1
   collector_threads: 1
   learner_threads: 1
@@ -139,7 +141,7 @@ agent:
   eval_episodes: 4
   eval_seed: 0
   checkpoint_every_frames: 20480
-  time_limit_min: 38
+  time_limit_min: 15
 song: pop_hard
 tempo_scale: null
 hands: null
@@ -163,4 +165,4 @@ ablation: null
 resume: null
 checkpoint: null
 seed: 0
-out: runs/i15_pop_hard_fixed
+out: runs/pop_hard_fixed_s12
