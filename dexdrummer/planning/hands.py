@@ -84,9 +84,9 @@ def _travel(a: np.ndarray, b: np.ndarray, climb: Climb | None) -> float:
     leaves and lands, rising or falling at pi * lift / duration besides its pace along the line
     (a move from the ride to the floor tom beneath its rim lifts 0.3 m: counted as a straight one,
     its tip dived past the rim faster than the arm could follow and knocked the stick out)."""
-    straight = float(np.linalg.norm(np.asarray(b, dtype=np.float64) - np.asarray(a, dtype=np.float64)))
-    lift = float(climb(np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64))) if climb is not None else 0.0
-    return float(np.hypot(straight, np.pi * lift))
+    a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    lift = float(climb(a, b)) if climb is not None else 0.0
+    return float(np.hypot(np.linalg.norm(b - a), np.pi * lift))
 
 
 def assign_hands(score: Score, strike_points: Mapping[str, tuple[float, float, float]],
