@@ -15,6 +15,9 @@ primitives:
   strike_lead_s: 0.02   # the tip meets the head this long before a stroke's planned bottom (which is
                         # the strike press below the surface), so the bottom is placed this much after
                         # the note (play-all: hits landed 20 ms early on average without it)
+  shared_grip_gap: 0.12 # m: the two hands take turns on a piece only where, both sticks on its strike
+                        # point, their grips stay this far apart (on the full kit not the crash, 10.5 cm,
+                        # nor the ride, 9.5: sharing its ostinato, each palm knocked the other's stick)
 arm:
   tracking: 100.0       # per m^2 of stick tip and tail error
   velocity: 1.0e-3      # per (rad/s)^2

@@ -19,7 +19,7 @@ def run(overrides: list[str]) -> dict:
     from dexdrummer.config import compose
     from dexdrummer.envs.torchrl_env import make_env, task_config_from
     from dexdrummer.planning.hands import assign_hands
-    from dexdrummer.planning.primitives import kit_surfaces, move_climb, stick_plan
+    from dexdrummer.planning.primitives import kit_surfaces, move_climb, stick_plan, unshared_pieces
     from dexdrummer.planning.actions import arm_costs, arm_plan_for
 
     torch.set_num_threads(1)
@@ -33,11 +33,12 @@ def run(overrides: list[str]) -> dict:
         points = {p: layout.pieces[p].strike_point for p in layout.piece_names}
         tips = physics.data.site_xpos[task._tip_site].copy()
         surfaces = kit_surfaces(layout)
+        bases = np.array([[0.0, -task.cfg.arm_spacing / 2], [0.0, task.cfg.arm_spacing / 2]])
         t0 = time.perf_counter()
         hands = assign_hands(task.score, points, (tuple(tips[0]), tuple(tips[1])),
-                             climb=move_climb(surfaces, task.cfg.primitives))
+                             climb=move_climb(surfaces, task.cfg.primitives),
+                             unshared=unshared_pieces(points, bases, task.cfg.primitives))
         t1 = time.perf_counter()
-        bases = np.array([[0.0, -task.cfg.arm_spacing / 2], [0.0, task.cfg.arm_spacing / 2]])
         stick_plan(task.score, hands.hand_of_hit, points, tips, bases, task.plan.n_steps, task.cfg.control_timestep,
                    task.cfg.primitives, surfaces)
         t2 = time.perf_counter()

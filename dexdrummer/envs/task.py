@@ -30,7 +30,7 @@ from dexdrummer.kit import PIECE_INDEX, PIECES, get_mapping, load_kit_layout
 from dexdrummer.music.library import resolve_song
 from dexdrummer.music.score import Hit, Score, ScoreError
 from dexdrummer.planning.hands import assign_hands, assign_one_hand
-from dexdrummer.planning.primitives import kit_surfaces, move_climb, stick_plan
+from dexdrummer.planning.primitives import kit_surfaces, move_climb, stick_plan, unshared_pieces
 from dexdrummer.planning.types import StickPlan
 
 log = logging.getLogger(__name__)
@@ -526,14 +526,15 @@ class SongTask(composer.Task):
         tips = physics.data.site_xpos[self._tip_site].copy()
         surfaces = kit_surfaces(self.layout)
         climb = move_climb(surfaces, self.cfg.primitives)  # moves over the kit count their climb
+        bases = np.array([[0.0, (-1 if h == 0 else 1) * self.cfg.arm_spacing / 2] for h in range(self.n_hands)])
         if self.n_hands == 2:
-            self.hands_of_hits = assign_hands(self.score, points, (tuple(tips[0]), tuple(tips[1])), climb=climb)
+            self.hands_of_hits = assign_hands(self.score, points, (tuple(tips[0]), tuple(tips[1])), climb=climb,
+                                              unshared=unshared_pieces(points, bases, self.cfg.primitives))
         else:
             self.hands_of_hits = assign_one_hand(self.score, strike_points=points, climb=climb)
         if self.hands_of_hits.n_dropped:
             log.warning("%d hits no hand can play are left out of the plan: %s", self.hands_of_hits.n_dropped,
                         self.hands_of_hits.dropped_by_piece)
-        bases = np.array([[0.0, (-1 if h == 0 else 1) * self.cfg.arm_spacing / 2] for h in range(self.n_hands)])
         return stick_plan(self.score, self.hands_of_hits.hand_of_hit, points, tips, bases,
                           self.n_steps + self.cfg.lookahead + 1, self.cfg.control_timestep, self.cfg.primitives,
                           surfaces=surfaces)

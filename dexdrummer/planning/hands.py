@@ -4,24 +4,30 @@ Simultaneous hits go to different hands, no hand strikes again sooner than
 ``min_interval_s`` after its last stroke nor travels to its next strike point
 faster than ``max_travel_speed`` (strike point to strike point, with the climb over
 any surface in the way when the caller gives it),
+the two hands do not take turns on a piece where their palms would meet (``unshared``),
 and among the assignments that play the most hits the programme picks the one
 with the least cost: the distance each stick travels between strike points,
 plus a penalty for every hit played with the hands crossed (the right hand left
 of the left hand) and a small one for a hand playing on the far side of the
-kit. Hits that no assignment can play (a third hit at once, or hits faster than
-two hands allow) are dropped and reported by piece.
+kit. Between assignments whose costs agree to rounding (songs have exact ties:
+which of two hits to drop, which hand takes a mirrored figure) it drops later hits
+before earlier ones, then gives hits to the right hand before the left, so a plan
+never goes with the last bit of a distance. Hits that no assignment can play (a
+third hit at once, or hits faster than two hands allow) are dropped and reported
+by piece.
 
 The state after each hit is the last hit of each hand; a hand whose last stroke
 is older than both ``min_interval_s`` and the time to cross the kit at
 ``max_travel_speed`` only matters through where it is, so such states are
-merged, which keeps the programme small and exact.
+merged, which keeps the programme small and exact (with which hand struck last, which
+the ``unshared`` rule asks).
 """
 
 from __future__ import annotations
 
 from collections import Counter
 from dataclasses import dataclass, field
-from typing import Callable, Mapping
+from typing import Callable, Collection, Mapping
 
 import numpy as np
 
@@ -29,7 +35,8 @@ from dexdrummer.kit import PIECES
 from dexdrummer.music.score import Score
 
 RIGHT, LEFT = 0, 1
-DROP_COST = 1e6  # a dropped hit outweighs any travel: the programme plays as many hits as it can
+# Costs this close are a tie (a song's costs are sums of tens of metres: rounding is ~1e-14).
+TIE_TOLERANCE = 1e-9
 
 
 @dataclass(frozen=True)
@@ -91,7 +98,8 @@ def _travel(a: np.ndarray, b: np.ndarray, climb: Climb | None) -> float:
 
 def assign_hands(score: Score, strike_points: Mapping[str, tuple[float, float, float]],
                  start: tuple[tuple[float, float, float], tuple[float, float, float]],
-                 costs: HandCosts = HandCosts(), climb: Climb | None = None) -> HandAssignment:
+                 costs: HandCosts = HandCosts(), climb: Climb | None = None,
+                 unshared: Collection[str] = ()) -> HandAssignment:
     """Assigns each hit of ``score`` to the right (0) or left (1) hand, exactly.
 
     Args:
@@ -99,6 +107,11 @@ def assign_hands(score: Score, strike_points: Mapping[str, tuple[float, float, f
         start: where the right and left stick tips start.
         climb: the lift (m) a move from one strike point to another needs to clear the kit
             (``primitives.clearance_lift``); the travel limit and cost then count it.
+        unshared: pieces the hands may not take turns on (``primitives.unshared_pieces``: where two
+            sticks on the strike point put the palms together). Once a hand has struck one, the
+            other neither strikes it nor leaves it (if it was there too) until that other hand has
+            struck elsewhere: it would be coming down where the first hand still is, or the first
+            hand, waiting over the piece for its next stroke, would be where the other comes down.
     """
     times, pieces = score.times, [PIECES[k] for k in score.piece_indices]
     n = len(times)
@@ -125,30 +138,61 @@ def assign_hands(score: Score, strike_points: Mapping[str, tuple[float, float, f
     span = float(between.max()) if n else 0.0
     settled_s = max(costs.min_interval_s, span / speed if speed else 0.0)
 
+    unshared = frozenset(unshared)
+
+    def at(last: int) -> float:
+        return times[last] if last >= 0 else -np.inf
+
     def key(last_r: int, last_l: int, t_now: float) -> tuple:
-        # A hand idle for longer than settled_s is only a position: merge such states.
+        # A hand idle for longer than settled_s is only a position: merge such states. Where a
+        # hand's last stroke was on an unshared piece, which hand struck last stays in the key: the
+        # rule depends on it.
         def part(last: int) -> tuple:
             if last >= 0 and t_now - times[last] < settled_s:
                 return ("busy", last)
             return ("idle", pieces[last] if last >= 0 else None)
-        return part(last_r), part(last_l)
+        order = ()
+        if any(last >= 0 and pieces[last] in unshared for last in (last_r, last_l)):
+            order = (at(last_r) >= at(last_l), at(last_l) >= at(last_r))
+        return part(last_r), part(last_l), order
+
+    def crowded(mine: int, other: int, i: int) -> bool:
+        """Whether a hand whose last stroke is ``mine`` must not play hit ``i``: the other hand's
+        last stroke (``other``), on an unshared piece, came at or after its own, and hit ``i`` or
+        its own last stroke is on that piece."""
+        if other < 0 or pieces[other] not in unshared or at(other) < at(mine):
+            return False
+        return pieces[i] == pieces[other] or (mine >= 0 and pieces[mine] == pieces[other])
 
     def reachable(last: int, i: int, t: float) -> bool:
         # From the start the first stroke has the lead-in to get there: no travel limit.
         return last < 0 or _can_travel(float(between[kind_of[last], kind_of[i]]), t - times[last], speed)
 
-    # states: key -> (cost, last_r, last_l, assignment as a tuple of (hit, hand) pairs)
-    states: dict[tuple, tuple[float, int, int, tuple]] = {key(-1, -1, -np.inf): (0.0, -1, -1, ())}
+    def better(a: tuple, b: tuple) -> bool:
+        """Whether state value ``a`` beats ``b``: fewer dropped hits, then less cost, and between
+        costs within rounding of each other the tie-break (so a tie does not go with the last bit
+        of a distance, as it would with the first-found)."""
+        if a[0] != b[0]:
+            return a[0] < b[0]
+        if abs(a[1] - b[1]) > TIE_TOLERANCE:
+            return a[1] < b[1]
+        return a[2] < b[2]
+
+    # states: key -> (dropped, cost, tie-break, last_r, last_l, assignment as (hit, hand) pairs).
+    # Tie-break: an exact integer over the choices made, later hits dropped before earlier ones,
+    # then hits to the right hand before the left.
+    drop_weight = n * (n + 1)
+    states: dict[tuple, tuple] = {key(-1, -1, -np.inf): (0, 0.0, 0, -1, -1, ())}
     for event in _events(times, costs.chord_window_s):
         t = times[event[0]]
-        new: dict[tuple, tuple[float, int, int, tuple]] = {}
+        new: dict[tuple, tuple] = {}
 
-        def offer(cost, last_r, last_l, assigned):
-            k = key(last_r, last_l, t)
-            if k not in new or cost < new[k][0]:
-                new[k] = (cost, last_r, last_l, assigned)
+        def offer(value):
+            k = key(value[3], value[4], t)
+            if k not in new or better(value, new[k]):
+                new[k] = value
 
-        for cost, last_r, last_l, assigned in states.values():
+        for dropped, cost, tie, last_r, last_l, assigned in states.values():
             ready = [last_r < 0 or t - times[last_r] >= costs.min_interval_s - 1e-9,
                      last_l < 0 or t - times[last_l] >= costs.min_interval_s - 1e-9]
             # Every way to give this event's hits to the hands: each hit to R, L or dropped,
@@ -157,11 +201,15 @@ def assign_hands(score: Score, strike_points: Mapping[str, tuple[float, float, f
                 if any(h >= 0 and not (ready[h] and reachable(last_r if h == RIGHT else last_l, i, t))
                        for i, h in zip(event, choice)):
                     continue
-                c = cost + DROP_COST * sum(h < 0 for h in choice)
+                c, d, b = cost, dropped, tie
                 lr, ll = last_r, last_l
                 for i, h in zip(event, choice):
                     if h < 0:
+                        d, b = d + 1, b + (n - i) * drop_weight
                         continue
+                    if unshared and crowded(lr if h == RIGHT else ll, ll if h == RIGHT else lr, i):
+                        c = np.inf
+                        break
                     c += costs.travel_per_m * distance(lr if h == RIGHT else ll, h, i)
                     side = pos[i][1]
                     if (h == RIGHT and side > 0) or (h == LEFT and side < 0):
@@ -169,18 +217,24 @@ def assign_hands(score: Score, strike_points: Mapping[str, tuple[float, float, f
                     if h == RIGHT:
                         lr = i
                     else:
-                        ll = i
+                        ll, b = i, b + n - i
+                if not np.isfinite(c):
+                    continue
                 if where(lr, RIGHT)[1] > where(ll, LEFT)[1] + 1e-9:
                     c += costs.crossing
-                offer(c, lr, ll, assigned + tuple((i, h) for i, h in zip(event, choice)))
+                offer((d, c, b, lr, ll, assigned + tuple((i, h) for i, h in zip(event, choice))))
         states = new
-    best_cost, _, _, assigned = min(states.values(), key=lambda s: s[0])
+    best = None
+    for value in states.values():
+        if best is None or better(value, best):
+            best = value
+    n_dropped, best_cost, assigned = best[0], best[1], best[5]
     hand_of_hit = np.full(n, -1, dtype=np.int64)
     for i, h in assigned:
         hand_of_hit[i] = h
     dropped = Counter(pieces[i] for i in range(n) if hand_of_hit[i] < 0)
-    n_dropped = int(np.sum(hand_of_hit < 0))
-    return HandAssignment(hand_of_hit, dict(dropped), float(best_cost - DROP_COST * n_dropped))
+    assert n_dropped == int(np.sum(hand_of_hit < 0))
+    return HandAssignment(hand_of_hit, dict(dropped), float(best_cost))
 
 
 def assign_one_hand(score: Score, costs: HandCosts = HandCosts(),

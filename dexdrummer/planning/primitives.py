@@ -17,7 +17,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from dexdrummer.envs.models.drumstick import BUTT_X, TIP_X
+from dexdrummer.envs.models.drumstick import BUTT_X, TIP_X  # fulcrum at 0, the bead's centre at TIP_X
 from dexdrummer.kit import PIECES
 from dexdrummer.music.score import Score
 from dexdrummer.planning.types import StickPlan
@@ -38,6 +38,7 @@ class PrimitiveParams:
     max_clearance_lift: float = 0.30
     max_stroke_s: float = 0.5
     strike_lead_s: float = 0.02
+    shared_grip_gap: float = 0.12
 
 
 def stroke_shape(t: np.ndarray, span: np.ndarray, max_stroke_s: float) -> np.ndarray:
@@ -101,6 +102,32 @@ def move_climb(surfaces: Sequence[Surface], params: PrimitiveParams = PrimitiveP
     def climb(a: np.ndarray, b: np.ndarray) -> float:
         return min(clearance_lift(a, b, surfaces, params.clearance), params.max_clearance_lift)
     return climb
+
+
+def grip_points(tip: np.ndarray, bases_xy: np.ndarray, params: PrimitiveParams = PrimitiveParams()) -> np.ndarray:
+    """(n_hands, 3): where each hand holds its stick (the fulcrum) with the tip on ``tip`` at a
+    strike, the stick pointing away from the hand's arm base at the strike pitch (``stick_plan``)."""
+    tip = np.asarray(tip, dtype=np.float64)
+    forward = tip[:2] - np.asarray(bases_xy, dtype=np.float64)
+    forward /= np.maximum(np.linalg.norm(forward, axis=-1, keepdims=True), 1e-9)
+    pitch = np.radians(params.pitch_deg)
+    direction = np.concatenate([np.cos(pitch) * forward, np.full((len(forward), 1), -np.sin(pitch))], axis=-1)
+    return tip - TIP_X * direction
+
+
+def unshared_pieces(strike_points: Mapping[str, tuple], bases_xy: np.ndarray,
+                    params: PrimitiveParams = PrimitiveParams()) -> list[str]:
+    """The pieces two hands may not take turns on (``hands.assign_hands``'s ``unshared``): those
+    where both sticks on the strike point hold their grips less than ``shared_grip_gap`` apart.
+    The farther a piece lies to one side, the more nearly the two sticks point the same way and the
+    closer the hands come: on the full kit the snare gives 17 cm, the toms and the hi-hat 13 cm,
+    the crash 10.5 and the ride 9.5, and a Groove file whose ride ostinato the two hands shared lost
+    both sticks 1.8 s in, each palm knocking the other's stick (the hi-hat, shared 190 times in
+    another, kept both)."""
+    if len(bases_xy) < 2:
+        return []
+    return sorted(p for p, point in strike_points.items()
+                  if np.linalg.norm(np.subtract(*grip_points(point, bases_xy[:2], params)[:2])) < params.shared_grip_gap)
 
 
 def _lift(gap_s: float, velocity: int, p: PrimitiveParams) -> float:

@@ -8,16 +8,17 @@ import pytest
 from dexdrummer.kit import load_kit_layout
 from dexdrummer.music import Score, get_song
 from dexdrummer.planning.hands import LEFT, RIGHT, HandCosts, assign_hands, assign_one_hand
-from dexdrummer.planning.primitives import kit_surfaces, move_climb
+from dexdrummer.planning.primitives import kit_surfaces, move_climb, unshared_pieces
 
 LAYOUT = load_kit_layout("full")
 POINTS = {p: LAYOUT.pieces[p].strike_point for p in LAYOUT.piece_names}
 START = ((0.57, -0.165, 0.735), (0.57, 0.165, 0.735))
 
 
-def brute_force_cost(score, costs, climb=None):
+def brute_force_cost(score, costs, climb=None, unshared=()):
     """The same objective by exhaustion over every R / L / drop assignment (small scores only); with
-    ``climb``, a move between strike points counts as its peak speed times its duration."""
+    ``climb``, a move between strike points counts as its peak speed times its duration; with
+    ``unshared``, a hand may not strike such a piece, nor leave it, after the other hand's stroke on it."""
     times, pieces = score.times, [h.piece for h in score]
     best = None
     for choice in itertools.product((RIGHT, LEFT, -1), repeat=len(times)):
@@ -30,6 +31,11 @@ def brute_force_cost(score, costs, climb=None):
             else:
                 if last[h] >= 0 and times[i] - times[last[h]] < costs.min_interval_s - 1e-9:
                     ok = False
+                    break
+                mine, other = last[h], last[1 - h]
+                if (other >= 0 and pieces[other] in unshared and (mine < 0 or times[other] >= times[mine])
+                        and pieces[other] in (pieces[i], pieces[mine] if mine >= 0 else None)):
+                    ok = False  # where the other hand still is
                     break
                 p = np.array(POINTS[pieces[i]])
                 travel = np.linalg.norm(p - where[h])
@@ -69,6 +75,16 @@ def test_the_programme_is_exact(seed, speed):
         climb = move_climb(kit_surfaces(LAYOUT))
         result = assign_hands(score, POINTS, START, costs, climb=climb)
         assert result.cost + 1e6 * result.n_dropped == pytest.approx(brute_force_cost(score, costs, climb), abs=1e-6)
+    # Two pieces the hands may not take turns on (the merged states must keep which hand struck last).
+    unshared = ("ride", "crash")
+    times = np.sort(rng.choice(np.arange(0, 2.0, 0.1), size=n, replace=False))
+    pieces = rng.choice(["ride", "crash", "snare"], size=n).tolist()
+    if seed % 2:
+        times[3] = times[2]
+    score = Score.from_arrays(times, pieces)
+    result = assign_hands(score, POINTS, START, costs, unshared=unshared)
+    assert result.cost + 1e6 * result.n_dropped == pytest.approx(
+        brute_force_cost(score, costs, unshared=unshared), abs=1e-6)
 
 
 def test_no_hand_travels_faster_than_its_limit_and_what_is_left_is_dropped():
@@ -88,6 +104,26 @@ def test_no_hand_travels_faster_than_its_limit_and_what_is_left_is_dropped():
             assert len(idx) > 4 and (v <= speed + 1e-6).all()
         # One piece of the three is left out: each hand keeps to one of the other two.
         assert result.n_dropped == 8 and len(result.dropped_by_piece) == 1
+
+
+def test_the_hands_do_not_take_turns_where_their_palms_would_meet():
+    # A ride ostinato in 8ths with 16th pickups at 108 BPM (a Groove ijexa): one hand cannot repeat
+    # within 0.14 s, so without the rule the left hand reaches over for each pickup and lands its
+    # palm on the right hand's stick (both sticks on one strike point put the grips 9.5 cm apart).
+    bases = np.array([[0.0, -0.22], [0.0, 0.22]])
+    unshared = unshared_pieces(POINTS, bases)
+    assert unshared == ["crash", "ride"]  # the far pieces; the snare, toms and hi-hat keep 13-18 cm
+    eighth = 60 / 108 / 2
+    times = np.sort(np.r_[np.arange(16) * eighth, np.arange(3, 16, 4) * eighth + eighth / 2])
+    score = Score.from_arrays(times, ["ride"] * len(times))
+    shared = assign_hands(score, POINTS, START)
+    assert shared.n_dropped == 0 and set(shared.hand_of_hit.tolist()) == {RIGHT, LEFT}
+    apart = assign_hands(score, POINTS, START, unshared=unshared)
+    assert set(apart.hand_of_hit[apart.hand_of_hit >= 0].tolist()) == {RIGHT}  # the right hand's alone
+    assert apart.n_dropped == 4  # the pickups, too soon after an 8th for one hand
+    # Chords on two different far pieces are fine: each hand on its own.
+    chord = assign_hands(Score.from_arrays([1.0, 1.0], ["ride", "crash"]), POINTS, START, unshared=unshared)
+    assert chord.n_dropped == 0 and sorted(chord.hand_of_hit.tolist()) == [RIGHT, LEFT]
 
 
 def test_simultaneous_hits_use_both_hands():
@@ -113,6 +149,25 @@ def test_what_cannot_be_played_is_dropped_and_reported():
     burst = Score.from_arrays([1.0, 1.04, 1.08], ["snare"] * 3)  # three strokes in 80 ms
     b = assign_hands(burst, POINTS, START)
     assert b.n_dropped == 1 and b.dropped_by_piece == {"snare": 1}
+
+
+def test_a_tie_goes_the_same_way_whatever_the_last_bits():
+    # Toms and snare, where two assignments cost the same to rounding (the same moves, summed in
+    # another order): the first-found of the two flipped with 1e-12 m on the strike points.
+    score = Score.from_arrays([0.0, 0.35, 0.55, 0.85, 0.9, 1.1, 1.3],
+                              ["tom_mid", "snare", "tom_high", "snare", "snare", "tom_high", "tom_high"])
+    # Three snare strokes in 80 ms: one must go, each choice costing the same, as does which hand
+    # starts: the tie-break drops the last and gives the first to the right hand.
+    burst = Score.from_arrays([1.0, 1.04, 1.08], ["snare"] * 3)
+    rng = np.random.default_rng(0)
+    seen, burst_seen = set(), set()
+    for _ in range(12):
+        points = {p: tuple(np.asarray(x) + rng.uniform(-1e-12, 1e-12, 3)) for p, x in POINTS.items()}
+        start = tuple(tuple(np.asarray(s) + rng.uniform(-1e-12, 1e-12, 3)) for s in START)
+        seen.add(tuple(assign_hands(score, points, start).hand_of_hit.tolist()))
+        burst_seen.add(tuple(assign_hands(burst, points, start).hand_of_hit.tolist()))
+    assert len(seen) == 1
+    assert burst_seen == {(RIGHT, LEFT, -1)}
 
 
 def test_one_hand_keeps_its_strokes_apart_and_within_reach():
