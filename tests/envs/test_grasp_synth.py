@@ -27,14 +27,20 @@ def test_the_shipped_grip_touches_with_all_five_fingers_and_nothing_sinks_in(mod
     assert worst > -0.0011  # no link more than 1 mm into the stick
 
 
-def test_the_shipped_grip_is_the_search_s_result_from_its_start(model):
-    """Deterministic from a seed: redoing start 61 of seed 1 gives the grasp file (to the file's
-    four decimals and the optimiser's tolerance, not the last bit)."""
+def test_the_search_from_the_shipped_grips_start_finds_its_contacts(model):
+    """Start 61 of seed 1, which wrote the grasp file, finds a grip with its contacts: every finger
+    on the shaft, each at the file's place along it, nothing sunk in. Not its joint angles: the
+    search's solutions form a manifold (25 variables, 17 asks), and which point of it a start
+    reaches follows the path, which 1e-12 on the start changes (DEVELOPERS.md)."""
     c = grasp_synth.synthesise(seed=1, starts=[61], model=model)[0]
     g = grasp_lib.load_grasp("five_finger")
-    assert np.abs(c.hand_qpos - g.hand_qpos).max() < 2e-3
-    assert np.abs(c.fulcrum_in_palm - g.fulcrum_in_palm).max() < 1e-4
-    assert c.all_touch and c.worst_penetration_mm <= 1.0
+    ax = g.axis_in_palm
+    shipped = grasp_synth.describe(model, np.r_[g.hand_qpos, g.fulcrum_in_palm, np.arccos(ax[2]),
+                                                np.arctan2(ax[0], ax[1])], 0.0, start=61)
+    assert c.all_touch and shipped.all_touch
+    for finger, along in shipped.positions_mm.items():
+        assert abs(c.positions_mm[finger] - along) < 1.0, (finger, c.positions_mm, shipped.positions_mm)
+    assert c.worst_penetration_mm <= 1.0 and shipped.worst_penetration_mm <= 1.0
 
 
 def test_a_small_search_meets_its_constraints_or_reports_the_gap(model):
