@@ -13,13 +13,10 @@ SONGS = ("rock_easy", "rock_hard")
 
 
 def run(overrides: list[str]) -> dict:
-    import numpy as np
     import torch
 
     from dexdrummer.config import compose
     from dexdrummer.envs.torchrl_env import make_env, task_config_from
-    from dexdrummer.planning.hands import assign_hands
-    from dexdrummer.planning.primitives import kit_surfaces, move_climb, stick_plan, unshared_pieces
     from dexdrummer.planning.actions import arm_costs, arm_plan_for
 
     torch.set_num_threads(1)
@@ -29,18 +26,12 @@ def run(overrides: list[str]) -> dict:
         env = make_env(task_config_from(cfg), seed=0, transforms=False)
         env.reset()
         task, physics = env.task, env.physics
-        layout = task.layout
-        points = {p: layout.pieces[p].strike_point for p in layout.piece_names}
-        tips = physics.data.site_xpos[task._tip_site].copy()
-        surfaces = kit_surfaces(layout)
-        bases = np.array([[0.0, -task.cfg.arm_spacing / 2], [0.0, task.cfg.arm_spacing / 2]])
+        # The task's own planning steps, each timed: the plan they make is the one the stage plays.
+        inputs = task.plan_inputs(physics)
         t0 = time.perf_counter()
-        hands = assign_hands(task.score, points, (tuple(tips[0]), tuple(tips[1])),
-                             climb=move_climb(surfaces, task.cfg.primitives),
-                             unshared=unshared_pieces(points, bases, task.cfg.primitives))
+        hands = task.plan_hands(inputs)
         t1 = time.perf_counter()
-        stick_plan(task.score, hands.hand_of_hit, points, tips, bases, task.plan.n_steps, task.cfg.control_timestep,
-                   task.cfg.primitives, surfaces)
+        task.plan_sticks(inputs, hands)
         t2 = time.perf_counter()
         arm_plan_for(task, physics, arm_costs(cfg))
         t3 = time.perf_counter()

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import logging
 from collections import Counter
+from dataclasses import dataclass
 from typing import Any, Callable
 
 import mujoco
@@ -29,7 +30,7 @@ from dexdrummer.envs.models.drum_kit import HIT_RGBA, DrumKit
 from dexdrummer.kit import PIECE_INDEX, PIECES, get_mapping, load_kit_layout
 from dexdrummer.music.library import resolve_song
 from dexdrummer.music.score import Hit, Score, ScoreError
-from dexdrummer.planning.hands import assign_hands, assign_one_hand
+from dexdrummer.planning.hands import HandAssignment, assign_hands, assign_one_hand
 from dexdrummer.planning.primitives import kit_surfaces, move_climb, stick_plan, unshared_pieces
 from dexdrummer.planning.types import StickPlan
 
@@ -79,6 +80,16 @@ def build_score(cfg: TaskConfig, piece_names: tuple[str, ...]) -> tuple[Score, d
                     cfg.segment_start_s)
     shifted = tuple(Hit(h.time_s + cfg.lead_in_s, h.piece, h.velocity) for h in kept)
     return Score(shifted, score.name, score.tempo_bpm, score.end_s + cfg.lead_in_s), dropped
+
+
+@dataclass(frozen=True)
+class PlanInputs:
+    """What the planner reads off the stage (``SongTask.plan_inputs``)."""
+
+    points: dict  # piece -> where its strokes aim (world frame)
+    start_tips: np.ndarray  # (n_hands, 3)
+    surfaces: list  # the kit's playing surfaces (primitives.Surface)
+    bases: np.ndarray  # (n_hands, 2): each arm's base in the horizontal plane
 
 
 class SongTask(composer.Task):
@@ -512,6 +523,16 @@ class SongTask(composer.Task):
 
     def _make_plan(self, physics) -> StickPlan:
         """Hands for the hits, then stick tip and tail per control step (dexdrummer.planning)."""
+        inputs = self.plan_inputs(physics)
+        self.hands_of_hits = self.plan_hands(inputs)
+        if self.hands_of_hits.n_dropped:
+            log.warning("%d hits no hand can play are left out of the plan: %s", self.hands_of_hits.n_dropped,
+                        self.hands_of_hits.dropped_by_piece)
+        return self.plan_sticks(inputs, self.hands_of_hits)
+
+    def plan_inputs(self, physics) -> PlanInputs:
+        """What the planner's steps read off the stage: where strokes aim, where the tips start, the
+        surfaces to clear and the arms' bases."""
         # The tip site is the bead's centre: aim it one bead radius above the strike point, less the
         # press-through that makes a stroke reverse on the head rather than above it.
         def aim(piece) -> float:
@@ -523,21 +544,24 @@ class SongTask(composer.Task):
 
         points = {p: tuple(np.asarray(self.layout.pieces[p].strike_point) + aim(p) * np.asarray(self.layout.pieces[p].normal))
                   for p in self.layout.piece_names}
-        tips = physics.data.site_xpos[self._tip_site].copy()
-        surfaces = kit_surfaces(self.layout)
-        climb = move_climb(surfaces, self.cfg.primitives)  # moves over the kit count their climb
         bases = np.array([[0.0, (-1 if h == 0 else 1) * self.cfg.arm_spacing / 2] for h in range(self.n_hands)])
+        return PlanInputs(points, physics.data.site_xpos[self._tip_site].copy(), kit_surfaces(self.layout), bases)
+
+    def plan_hands(self, inputs: PlanInputs) -> HandAssignment:
+        """Which hand plays which hit (``planning.hands``): moves over the kit count their climb, and
+        two hands do not take turns where their grips would meet."""
+        climb = move_climb(inputs.surfaces, self.cfg.primitives)
         if self.n_hands == 2:
-            self.hands_of_hits = assign_hands(self.score, points, (tuple(tips[0]), tuple(tips[1])), climb=climb,
-                                              unshared=unshared_pieces(points, bases, self.cfg.primitives))
-        else:
-            self.hands_of_hits = assign_one_hand(self.score, strike_points=points, climb=climb)
-        if self.hands_of_hits.n_dropped:
-            log.warning("%d hits no hand can play are left out of the plan: %s", self.hands_of_hits.n_dropped,
-                        self.hands_of_hits.dropped_by_piece)
-        return stick_plan(self.score, self.hands_of_hits.hand_of_hit, points, tips, bases,
+            tips = inputs.start_tips
+            return assign_hands(self.score, inputs.points, (tuple(tips[0]), tuple(tips[1])), climb=climb,
+                                unshared=unshared_pieces(inputs.points, inputs.bases, self.cfg.primitives))
+        return assign_one_hand(self.score, strike_points=inputs.points, climb=climb)
+
+    def plan_sticks(self, inputs: PlanInputs, hands: HandAssignment) -> StickPlan:
+        """Stick tips and tails per control step for an assignment (``planning.primitives``)."""
+        return stick_plan(self.score, hands.hand_of_hit, inputs.points, inputs.start_tips, inputs.bases,
                           self.n_steps + self.cfg.lookahead + 1, self.cfg.control_timestep, self.cfg.primitives,
-                          surfaces=surfaces)
+                          surfaces=inputs.surfaces)
 
     # Actions -------------------------------------------------------------------------------------
 
