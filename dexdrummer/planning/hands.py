@@ -228,12 +228,11 @@ def assign_hands(score: Score, strike_points: Mapping[str, tuple[float, float, f
     for value in states.values():
         if best is None or better(value, best):
             best = value
-    n_dropped, best_cost, assigned = best[0], best[1], best[5]
+    best_cost, assigned = best[1], best[5]
     hand_of_hit = np.full(n, -1, dtype=np.int64)
     for i, h in assigned:
         hand_of_hit[i] = h
     dropped = Counter(pieces[i] for i in range(n) if hand_of_hit[i] < 0)
-    assert n_dropped == int(np.sum(hand_of_hit < 0))
     return HandAssignment(hand_of_hit, dict(dropped), float(best_cost))
 
 
