@@ -8,7 +8,7 @@ import pytest
 from dexdrummer.kit import load_kit_layout
 from dexdrummer.music import Score, get_song
 from dexdrummer.planning.hands import LEFT, RIGHT, HandCosts, assign_hands, assign_one_hand
-from dexdrummer.planning.primitives import kit_surfaces, move_climb, unshared_pieces
+from dexdrummer.planning.primitives import PrimitiveParams, kit_surfaces, move_climb, unshared_pieces
 
 LAYOUT = load_kit_layout("full")
 POINTS = {p: LAYOUT.pieces[p].strike_point for p in LAYOUT.piece_names}
@@ -121,6 +121,10 @@ def test_the_hands_do_not_take_turns_where_their_palms_would_meet():
     apart = assign_hands(score, POINTS, START, unshared=unshared)
     assert set(apart.hand_of_hit[apart.hand_of_hit >= 0].tolist()) == {RIGHT}  # the right hand's alone
     assert apart.n_dropped == 4  # the pickups, too soon after an 8th for one hand
+    # The gap is the knob (planner.primitives.shared_grip_gap): 0 lets the hands share everything,
+    # 0.15 keeps them off all but the snare.
+    assert unshared_pieces(POINTS, bases, PrimitiveParams(shared_grip_gap=0.0)) == []
+    assert unshared_pieces(POINTS, bases, PrimitiveParams(shared_grip_gap=0.15)) == sorted(set(POINTS) - {"snare"})
     # Chords on two different far pieces are fine: each hand on its own.
     chord = assign_hands(Score.from_arrays([1.0, 1.0], ["ride", "crash"]), POINTS, START, unshared=unshared)
     assert chord.n_dropped == 0 and sorted(chord.hand_of_hit.tolist()) == [RIGHT, LEFT]
