@@ -53,6 +53,11 @@ class HandCosts:
     travel_per_m: float = 1.0
     crossing: float = 0.5  # per hit played with the hands crossed
     far_side: float = 0.05  # per hit a hand plays on the other side of the kit's centre line
+    # s: no hand moves past the other (across the kit, left to right or back) sooner than this after
+    # the other's last stroke, where the other still is. Without it a Groove funk file's right hand
+    # went from the snare to the hi-hat while the left came from the crash to the snare, 0.3 s
+    # apart: the arms met at 50 s and both sticks were lost.
+    pass_window_s: float = 0.5
 
 
 @dataclass
@@ -136,7 +141,8 @@ def assign_hands(score: Score, strike_points: Mapping[str, tuple[float, float, f
     speed = costs.max_travel_speed
     # After this long a hand can reach any strike point in time: only where it is matters then.
     span = float(between.max()) if n else 0.0
-    settled_s = max(costs.min_interval_s, span / speed if speed else 0.0)
+    # (At least the pass window too: whether a hand may pass depends on the other's last stroke time.)
+    settled_s = max(costs.min_interval_s, costs.pass_window_s, span / speed if speed else 0.0)
 
     unshared = frozenset(unshared)
 
@@ -163,6 +169,14 @@ def assign_hands(score: Score, strike_points: Mapping[str, tuple[float, float, f
         if other < 0 or pieces[other] not in unshared or at(other) < at(mine):
             return False
         return pieces[i] == pieces[other] or (mine >= 0 and pieces[mine] == pieces[other])
+
+    def passes(mine: int, other: int, hand: int, i: int, t: float) -> bool:
+        """Whether ``hand``'s move from its last stroke (``mine``, or its start) to hit ``i`` would
+        pass the other hand, struck (``other``) less than ``pass_window_s`` ago and still there."""
+        if other < 0 or t - times[other] >= costs.pass_window_s - 1e-9:
+            return False
+        y_from, y_to, y_other = where(mine, hand)[1], pos[i][1], pos[other][1]
+        return min(y_from, y_to) + 1e-9 < y_other < max(y_from, y_to) - 1e-9
 
     def reachable(last: int, i: int, t: float) -> bool:
         # From the start the first stroke has the lead-in to get there: no travel limit.
@@ -207,7 +221,8 @@ def assign_hands(score: Score, strike_points: Mapping[str, tuple[float, float, f
                     if h < 0:
                         d, b = d + 1, b + (n - i) * drop_weight
                         continue
-                    if unshared and crowded(lr if h == RIGHT else ll, ll if h == RIGHT else lr, i):
+                    mine, other = (lr, ll) if h == RIGHT else (ll, lr)
+                    if (unshared and crowded(mine, other, i)) or passes(mine, other, h, i, t):
                         c = np.inf
                         break
                     c += costs.travel_per_m * distance(lr if h == RIGHT else ll, h, i)

@@ -37,6 +37,11 @@ def brute_force_cost(score, costs, climb=None, unshared=()):
                         and pieces[other] in (pieces[i], pieces[mine] if mine >= 0 else None)):
                     ok = False  # where the other hand still is
                     break
+                if other >= 0 and times[i] - times[other] < costs.pass_window_s - 1e-9:
+                    y_from, y_to, y_other = where[h][1], POINTS[pieces[i]][1], POINTS[pieces[other]][1]
+                    if min(y_from, y_to) + 1e-9 < y_other < max(y_from, y_to) - 1e-9:
+                        ok = False  # past the other hand, which is still there
+                        break
                 p = np.array(POINTS[pieces[i]])
                 travel = np.linalg.norm(p - where[h])
                 if climb is not None and last[h] >= 0:
@@ -88,12 +93,13 @@ def test_the_programme_is_exact(seed, speed):
 
 
 def test_no_hand_travels_faster_than_its_limit_and_what_is_left_is_dropped():
-    # Hi-hat, ride and floor tom, far apart, in turn in 16ths at 142 BPM: unlimited, each hand
-    # crosses the kit every other 16th (a Groove pop file at its own tempo asked 2-5.4 m/s so).
+    # Hi-hat, ride and floor tom, far apart, in turn in 16ths at 142 BPM: unlimited (and allowed to
+    # pass each other), each hand crosses the kit every other 16th (a Groove pop file at its own
+    # tempo asked 2-5.4 m/s so).
     t = np.arange(24) * 60 / 142 / 4
     cycle = ["hihat", "ride", "tom_floor"]
     score = Score.from_arrays(t, [cycle[k % 3] for k in range(len(t))])
-    unlimited = assign_hands(score, POINTS, START, HandCosts(max_travel_speed=None))
+    unlimited = assign_hands(score, POINTS, START, HandCosts(max_travel_speed=None, pass_window_s=0.0))
     assert unlimited.n_dropped == 0
     for speed in (1.75, 1.0):
         result = assign_hands(score, POINTS, START, HandCosts(max_travel_speed=speed))
@@ -128,6 +134,38 @@ def test_the_hands_do_not_take_turns_where_their_palms_would_meet():
     # Chords on two different far pieces are fine: each hand on its own.
     chord = assign_hands(Score.from_arrays([1.0, 1.0], ["ride", "crash"]), POINTS, START, unshared=unshared)
     assert chord.n_dropped == 0 and sorted(chord.hand_of_hit.tolist()) == [RIGHT, LEFT]
+
+
+def _passes(score, hand_of_hit, window):
+    """The strokes whose move passes the other hand, struck less than ``window`` s before."""
+    last, out = [-1, -1], []
+    for i, h in enumerate(hand_of_hit):
+        if h < 0:
+            continue
+        other = last[1 - h]
+        if other >= 0 and score.times[i] - score.times[other] < window:
+            y_from = POINTS[score.hits[last[h]].piece][1] if last[h] >= 0 else START[h][1]
+            y_to, y_other = POINTS[score.hits[i].piece][1], POINTS[score.hits[other].piece][1]
+            if min(y_from, y_to) < y_other < max(y_from, y_to):
+                out.append(i)
+        last[h] = i
+    return out
+
+
+def test_no_hand_moves_past_the_other_while_it_is_there(groove_files):
+    # The Groove funk file's first minute at its own tempo: at 49.2 s the left hand plays the crash,
+    # the right goes from the snare to the hi-hat, and 0.3 s later the left comes from the crash to
+    # the snare, through the right hand; on the stage the arms met and both sticks were lost.
+    from dexdrummer.music import load_midi
+
+    funk = next(f for f in groove_files if "_funk_" in f.name)
+    score = load_midi(funk).segment(0.0, 60.0)
+    climb = move_climb(kit_surfaces(LAYOUT))
+    free = assign_hands(score, POINTS, START, HandCosts(pass_window_s=0.0), climb=climb)
+    assert _passes(score, free.hand_of_hit, 0.5)  # the search alone lets them pass
+    kept = assign_hands(score, POINTS, START, climb=climb)
+    assert _passes(score, kept.hand_of_hit, 0.5) == []
+    assert kept.n_dropped <= free.n_dropped + 2  # at the price of a hit or two
 
 
 def test_simultaneous_hits_use_both_hands():
