@@ -4,7 +4,9 @@ Simultaneous hits go to different hands, no hand strikes again sooner than
 ``min_interval_s`` after its last stroke nor travels to its next strike point
 faster than ``max_travel_speed`` (strike point to strike point, with the climb over
 any surface in the way when the caller gives it),
-the two hands do not take turns on a piece where their palms would meet (``unshared``),
+the two hands do not take turns on a piece where their palms would meet (``unshared``)
+and neither moves across the kit past the other while the other is still where it
+just struck (``pass_window_s``),
 and among the assignments that play the most hits the programme picks the one
 with the least cost: the distance each stick travels between strike points,
 plus a penalty for every hit played with the hands crossed (the right hand left
