@@ -18,7 +18,8 @@ START = ((0.57, -0.165, 0.735), (0.57, 0.165, 0.735))
 def brute_force_cost(score, costs, climb=None, unshared=()):
     """The same objective by exhaustion over every R / L / drop assignment (small scores only); with
     ``climb``, a move between strike points counts as its peak speed times its duration; with
-    ``unshared``, a hand may not strike such a piece, nor leave it, after the other hand's stroke on it."""
+    ``unshared``, a hand may not strike such a piece, nor leave it, after the other hand's stroke on it;
+    and no hand's move passes the other's strike point of less than ``pass_window_s`` before."""
     times, pieces = score.times, [h.piece for h in score]
     best = None
     for choice in itertools.product((RIGHT, LEFT, -1), repeat=len(times)):
