@@ -46,7 +46,8 @@ def test_play_with_an_unknown_song_is_one_line(tmp_path):
 
 @pytest.mark.parametrize("override, needle", [("planner.arm.tolerance=-1", "tolerance must be positive"),
                                               ("planner.arm.velocity_margin=1.5", "velocity_margin"),
-                                              ("planner.primitives.strike_lead_s=-0.01", "strike_lead_s")])
+                                              ("planner.primitives.strike_lead_s=-0.01", "strike_lead_s"),
+                                              ("planner.hands.min_interval_s=0", "min_interval_s must be positive")])
 def test_play_with_an_impossible_planner_config_is_one_line_and_writes_nothing(tmp_path, override, needle):
     out = tmp_path / "run"
     proc = subprocess.run([sys.executable, "-m", "dexdrummer.cli", "play", override, f"out={out}"],
@@ -83,10 +84,15 @@ def test_the_planner_config_reaches_the_stick_plan():
     from dexdrummer.config import ConfigError, compose
     from dexdrummer.envs.torchrl_env import task_config_from
     from dexdrummer.planning.actions import arm_costs
+    from dexdrummer.planning.hands import HandCosts
 
-    cfg = compose(["planner.primitives.max_lift=0.05", "planner.arm.posture=0.01"])
-    assert task_config_from(cfg).primitives.max_lift == 0.05
+    cfg = compose(["planner.primitives.max_lift=0.05", "planner.arm.posture=0.01", "planner.hands.pass_window_s=0",
+                   "planner.hands.max_travel_speed=null"])
+    task = task_config_from(cfg)
+    assert task.primitives.max_lift == 0.05
+    assert task.hands.pass_window_s == 0.0 and task.hands.max_travel_speed is None
     assert arm_costs(cfg).posture == 0.01
+    assert task_config_from(compose([])).hands == HandCosts()  # conf/planner's hands are the code's defaults
     with pytest.raises(ConfigError):
         compose(["planner.primitives.no_such_key=1"])
 

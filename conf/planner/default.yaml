@@ -18,6 +18,14 @@ primitives:
   shared_grip_gap: 0.12 # m: the two hands take turns on a piece only where, both sticks on its strike
                         # point, their grips stay this far apart (on the full kit not the crash, 10.5 cm,
                         # nor the ride, 9.5: sharing its ostinato, each palm knocked the other's stick)
+hands:                  # which hand plays which hit (dexdrummer/planning/hands.py: an exact search)
+  min_interval_s: 0.15  # a hand's fastest repeat (about 6.7 strokes/s)
+  max_travel_speed: 1.75  # m/s from strike point to strike point, a climb over the kit counted (null: no limit)
+  chord_window_s: 1.0e-6  # hits closer than this are simultaneous
+  travel_per_m: 1.0     # the cost of a metre of stick travel ...
+  crossing: 0.5         # ... of a hit played with the hands crossed ...
+  far_side: 0.05        # ... and of one a hand plays on the other side of the kit's centre line
+  pass_window_s: 0.5    # no hand moves past the other within this of the other's stroke (0: no rule)
 arm:
   tracking: 100.0       # per m^2 of stick tip and tail error
   velocity: 1.0e-3      # per (rad/s)^2

@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 from typing import Any, Mapping
 
 from dexdrummer.config import ConfigError, typed
+from dexdrummer.planning.hands import HandCosts
 from dexdrummer.planning.primitives import PrimitiveParams
 
 
@@ -56,6 +57,7 @@ class TaskConfig:
     arm_spacing: float = 0.44
     variation: VariationConfig = field(default_factory=VariationConfig)
     primitives: PrimitiveParams = field(default_factory=PrimitiveParams)  # conf/planner: primitives
+    hands: HandCosts = field(default_factory=HandCosts)  # conf/planner: hands
 
     def __post_init__(self) -> None:
         problems = []
@@ -106,4 +108,9 @@ class TaskConfig:
         if isinstance(data.get("primitives"), Mapping):
             # The primitives come from conf/planner, so their errors name planner.primitives.
             data["primitives"] = typed(PrimitiveParams, data["primitives"], "planner.primitives")
+        if isinstance(data.get("hands"), Mapping):
+            try:
+                data["hands"] = typed(HandCosts, data["hands"], "planner.hands")
+            except ValueError as exc:
+                raise ConfigError(f"planner.hands: {exc}") from None
         return typed(cls, data, "task")

@@ -553,9 +553,9 @@ class SongTask(composer.Task):
         climb = move_climb(inputs.surfaces, self.cfg.primitives)
         if self.n_hands == 2:
             tips = inputs.start_tips
-            return assign_hands(self.score, inputs.points, (tuple(tips[0]), tuple(tips[1])), climb=climb,
-                                unshared=unshared_pieces(inputs.points, inputs.bases, self.cfg.primitives))
-        return assign_one_hand(self.score, strike_points=inputs.points, climb=climb)
+            return assign_hands(self.score, inputs.points, (tuple(tips[0]), tuple(tips[1])), self.cfg.hands,
+                                climb=climb, unshared=unshared_pieces(inputs.points, inputs.bases, self.cfg.primitives))
+        return assign_one_hand(self.score, self.cfg.hands, strike_points=inputs.points, climb=climb)
 
     def plan_sticks(self, inputs: PlanInputs, hands: HandAssignment) -> StickPlan:
         """Stick tips and tails per control step for an assignment (``planning.primitives``)."""
