@@ -109,8 +109,5 @@ class TaskConfig:
             # The primitives come from conf/planner, so their errors name planner.primitives.
             data["primitives"] = typed(PrimitiveParams, data["primitives"], "planner.primitives")
         if isinstance(data.get("hands"), Mapping):
-            try:
-                data["hands"] = typed(HandCosts, data["hands"], "planner.hands")
-            except ValueError as exc:
-                raise ConfigError(f"planner.hands: {exc}") from None
+            data["hands"] = typed(HandCosts, data["hands"], "planner.hands")
         return typed(cls, data, "task")

@@ -61,14 +61,19 @@ class HandCosts:
     # apart: the arms met at 50 s and both sticks were lost.
     pass_window_s: float = 0.5
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
+        from dexdrummer.config import ConfigError
+
+        problems = []
         if not self.min_interval_s > 0:
-            raise ValueError(f"min_interval_s must be positive, not {self.min_interval_s}")
+            problems.append(f"min_interval_s must be positive, not {self.min_interval_s}")
         if self.max_travel_speed is not None and not self.max_travel_speed > 0:
-            raise ValueError(f"max_travel_speed must be positive or null (no limit), not {self.max_travel_speed}")
-        for name in ("chord_window_s", "travel_per_m", "crossing", "far_side", "pass_window_s"):
-            if not getattr(self, name) >= 0:
-                raise ValueError(f"{name} must not be negative, not {getattr(self, name)}")
+            problems.append(f"max_travel_speed must be positive or null (no limit), not {self.max_travel_speed}")
+        problems += [f"{name} must not be negative, not {getattr(self, name)}"
+                     for name in ("chord_window_s", "travel_per_m", "crossing", "far_side", "pass_window_s")
+                     if not getattr(self, name) >= 0]
+        if problems:
+            raise ConfigError("planner.hands: " + "; ".join(problems))
 
 
 @dataclass
