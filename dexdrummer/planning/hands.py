@@ -241,7 +241,7 @@ def assign_hands(score: Score, strike_points: Mapping[str, tuple[float, float, f
                     if (unshared and crowded(mine, other, i)) or passes(mine, other, h, i, t):
                         c = np.inf
                         break
-                    c += costs.travel_per_m * distance(lr if h == RIGHT else ll, h, i)
+                    c += costs.travel_per_m * distance(mine, h, i)
                     side = pos[i][1]
                     if (h == RIGHT and side > 0) or (h == LEFT and side < 0):
                         c += costs.far_side

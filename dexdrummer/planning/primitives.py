@@ -104,15 +104,21 @@ def move_climb(surfaces: Sequence[Surface], params: PrimitiveParams = PrimitiveP
     return climb
 
 
+def stick_direction(tip: np.ndarray, bases_xy: np.ndarray, pitch: np.ndarray | float) -> np.ndarray:
+    """Unit butt-to-tip directions of sticks whose tips are at ``tip`` (..., 3), each pointing away
+    from its arm's base ``bases_xy`` (broadcast against ``tip[..., :2]``), pitched down by ``pitch``
+    (rad, broadcast against the leading dimensions)."""
+    forward = np.asarray(tip, dtype=np.float64)[..., :2] - np.asarray(bases_xy, dtype=np.float64)
+    forward /= np.maximum(np.linalg.norm(forward, axis=-1, keepdims=True), 1e-9)
+    pitch = np.broadcast_to(pitch, forward.shape[:-1])
+    return np.concatenate([np.cos(pitch)[..., None] * forward, -np.sin(pitch)[..., None]], axis=-1)
+
+
 def grip_points(tip: np.ndarray, bases_xy: np.ndarray, params: PrimitiveParams = PrimitiveParams()) -> np.ndarray:
     """(n_hands, 3): where each hand holds its stick (the fulcrum) with the tip on ``tip`` at a
     strike, the stick pointing away from the hand's arm base at the strike pitch (``stick_plan``)."""
     tip = np.asarray(tip, dtype=np.float64)
-    forward = tip[:2] - np.asarray(bases_xy, dtype=np.float64)
-    forward /= np.maximum(np.linalg.norm(forward, axis=-1, keepdims=True), 1e-9)
-    pitch = np.radians(params.pitch_deg)
-    direction = np.concatenate([np.cos(pitch) * forward, np.full((len(forward), 1), -np.sin(pitch))], axis=-1)
-    return tip - TIP_X * direction
+    return tip - TIP_X * stick_direction(tip, bases_xy, np.radians(params.pitch_deg))
 
 
 def unshared_pieces(strike_points: Mapping[str, tuple], bases_xy: np.ndarray,
@@ -186,10 +192,7 @@ def stick_plan(score: Score, hand_of_hit: np.ndarray, strike_points: Mapping[str
         tip[h, :, 2] += bump
         height[h] = bump
     # The tail: the stick points away from its arm's base, pitched down, flatter when lifted.
-    forward = tip[..., :2] - np.asarray(bases_xy, dtype=np.float64)[:, None, :]
-    forward /= np.maximum(np.linalg.norm(forward, axis=-1, keepdims=True), 1e-9)
     rel = np.clip(height / max(params.max_lift, 1e-9), 0.0, 1.0)
     pitch = np.radians(params.pitch_deg - params.pitch_lift_deg * rel)
-    direction = np.concatenate([np.cos(pitch)[..., None] * forward, -np.sin(pitch)[..., None]], axis=-1)
-    tail = tip - STICK_TIP_TO_TAIL * direction
+    tail = tip - STICK_TIP_TO_TAIL * stick_direction(tip, np.asarray(bases_xy, dtype=np.float64)[:, None, :], pitch)
     return StickPlan(tip, tail, dt, np.asarray(hand_of_hit))
