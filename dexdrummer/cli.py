@@ -268,6 +268,21 @@ def _positive(own: dict, key: str, value) -> float:
     return x
 
 
+def _synthesis_targets(own: dict):
+    """``SynthesisTargets`` from grasp-synth's ``back_sides=middle:palm,ring:away`` and ``flex_margin=0.35``."""
+    from dexdrummer.config import ConfigError
+    from dexdrummer.envs.grasp_synth import SynthesisTargets
+
+    sides = {}
+    for item in filter(None, str(own.get("back_sides", "")).split(",")):
+        finger, _, side = item.partition(":")
+        sides[finger.strip()] = side.strip()
+    try:
+        return SynthesisTargets(back_sides=sides, flex_margin=float(own.get("flex_margin", 0.0)))
+    except ValueError as exc:
+        raise ConfigError(f"grasp-synth {exc}") from None
+
+
 def _cmd_grasp_synth(args: argparse.Namespace) -> int:
     from pathlib import Path
 
@@ -276,8 +291,9 @@ def _cmd_grasp_synth(args: argparse.Namespace) -> int:
     from dexdrummer.envs.torchrl_env import load_task_config
     from dexdrummer.planning.actions import finger_params
 
-    own, hydra = _split_own(args.overrides, ("out", "n_starts", "seed", "top"))
+    own, hydra = _split_own(args.overrides, ("out", "n_starts", "seed", "top", "back_sides", "flex_margin"))
     cfg = load_task_config(hydra)
+    targets = _synthesis_targets(own)
     out = Path(own.get("out", "conf/grasps/synthesised.yaml"))
     if out.is_dir():
         raise ConfigError(f"out={out} is a directory: give the grasp file's path")
@@ -291,12 +307,13 @@ def _cmd_grasp_synth(args: argparse.Namespace) -> int:
                                   pad_torsion=grasp_trials.DEFAULT_SQUEEZE.get("pad_torsion"),
                                   pad_rolling=grasp_trials.DEFAULT_SQUEEZE.get("pad_rolling"))
     print(f"searching from {n_starts} starts (seed {seed}) ...", file=sys.stderr)
-    candidates = grasp_synth.synthesise(n_starts=n_starts, seed=seed, model=model)
+    candidates = grasp_synth.synthesise(n_starts=n_starts, seed=seed, model=model, targets=targets)
     stroke = finger_params(compose(hydra))
     ranked = grasp_trials.rank(candidates, model, top=top, stroke=stroke,
                                progress=lambda k, n: print(f"trial {k}/{n}", file=sys.stderr))
     best, trial = ranked[0]
-    note = (f"Written by `dexdrummer grasp-synth n_starts={n_starts} seed={seed} top={top}` (task {cfg.name}, "
+    asks = "".join(f" {k}={own[k]}" for k in ("back_sides", "flex_margin") if k in own)
+    note = (f"Written by `dexdrummer grasp-synth n_starts={n_starts} seed={seed} top={top}{asks}` (task {cfg.name}, "
             f"physics step {cfg.physics_timestep * 1000:g} ms): the best of {len(ranked)} candidates by trial score "
             f"{trial.score:.1f}.")
     text = grasp_trials.grasp_yaml(best, trial, grasp_trials.DEFAULT_SQUEEZE, note)
@@ -584,7 +601,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
 
     p = add("grasp-synth", _cmd_grasp_synth,
-            "search a matched grip and rank it by simulated trials (out=conf/grasps/NAME.yaml [n_starts=48] [seed=0])")
+            "search a matched grip and rank it by simulated trials (out=conf/grasps/NAME.yaml [n_starts=48] [seed=0] "
+            "[back_sides=middle:palm,ring:away] [flex_margin=0.35])")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
     p.add_argument("--json", action="store_true")
 

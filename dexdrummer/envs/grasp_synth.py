@@ -14,7 +14,12 @@ hand's own collision geometry, with MuJoCo's signed distances
 - nothing interpenetrates: no hand link more than ``max_penetration`` into the
   stick, no two fingers into each other, no fingertip into the palm;
 - the shaft runs across the fingers toward the heel of the palm (an angle to the
-  finger direction near ``shaft_angle_deg``) and nearly parallel to the palm.
+  finger direction near ``shaft_angle_deg``) and nearly parallel to the palm;
+- optionally (``back_sides``), which side of the shaft each back finger pushes from
+  in the plane the stick turns in about the pinch: toward the palm (the finger
+  under the butt of a palm-down hand, turning the tip down) or away from it (on top
+  of the butt, turning the tip up), and (``flex_margin``) the back fingers' flexions
+  that far inside their joint limits, so that they can follow the stick both ways.
 
 Every start is drawn from a seeded generator, so a search is deterministic.
 Candidates are then ranked by simulated trials (``grasp_trials.rank``, behind
@@ -50,6 +55,20 @@ class SynthesisTargets:
     back_offsets: tuple[float, float, float] = (-0.030, -0.055, -0.080)  # middle, ring, little
     shaft_angle_deg: float = 55.0  # the shaft's angle to the finger direction
     little_weight: float = 0.5  # the little finger is the shortest reach: a softer ask
+    # Per back finger, "palm" or "away": the side its push on the shaft comes from, across the plane
+    # the stick turns in about the thumb-index line ("palm": toward the palm, under the butt of a
+    # palm-down hand). Empty: no ask (the shipped grip's search).
+    back_sides: dict = field(default_factory=dict)
+    side_weight: float = 10.0
+    flex_margin: float = 0.0  # rad: the back fingers' flexions at least this far inside their limits
+
+    def __post_init__(self):
+        for finger, side in dict(self.back_sides).items():
+            if finger not in ("middle", "ring", "little") or side not in ("palm", "away"):
+                raise ValueError(f"back_sides: {finger}={side!r}: a back finger (middle, ring, little) and "
+                                 "'palm' or 'away'")
+        if not 0.0 <= self.flex_margin < 0.8:
+            raise ValueError(f"flex_margin is in radians, within [0, 0.8), not {self.flex_margin}")
 
 
 @dataclass
@@ -62,6 +81,8 @@ class Candidate:
     positions_mm: dict[str, float] = field(default_factory=dict)  # contact point along the stick
     worst_penetration_mm: float = 0.0
     start: int = 0  # which start of the search found it
+    # Per back finger, its push on the shaft across the stroke plane: + away from the palm, - toward it.
+    across: dict[str, float] = field(default_factory=dict)
 
     @property
     def all_touch(self) -> bool:
@@ -163,6 +184,22 @@ class GripModel:
         """How far a point lies along the stick from the fulcrum (+ toward the tip)."""
         return float((point_on_stick - self._stick_origin) @ self._stick_axis)
 
+    def push(self, fromto: np.ndarray) -> np.ndarray:
+        """Unit push of a hand point (``fromto[:3]``) on the stick: toward the shaft's axis, square to it.
+        Unlike ``stick_normal`` it keeps its sign when the link is a hair inside the shaft."""
+        r = fromto[:3] - self._stick_origin
+        r = r - (r @ self._stick_axis) * self._stick_axis
+        n = np.linalg.norm(r)
+        return -r / n if n > 1e-9 else r
+
+    def stroke_normal(self, index_fromto: np.ndarray) -> np.ndarray:
+        """The normal of the plane the stick turns in about the thumb-index line (the index's push),
+        pointing away from the palm (the palm normal's side)."""
+        e2 = np.cross(self.push(index_fromto), self._stick_axis)
+        e2 /= max(np.linalg.norm(e2), 1e-12)
+        palm_normal = self.d.xmat[self.palm_body].reshape(3, 3)[:, 0]
+        return e2 if e2 @ palm_normal >= 0 else -e2
+
     def stick_normal(self, fromto: np.ndarray) -> np.ndarray:
         """Unit direction from the hand's closest point to the stick's (the push on the stick)."""
         v = fromto[3:] - fromto[:3]
@@ -200,7 +237,25 @@ def residuals(model: GripModel, x: np.ndarray, t: SynthesisTargets) -> np.ndarra
         g, _ = model.gap(a, b, distmax=0.005)
         r.append(3.0 * min(0.0, g) * mm)
     r += [np.degrees(x[23] - np.radians(t.shaft_angle_deg)) / 5.0, np.degrees(x[24]) / 5.0]
+    if t.flex_margin > 0:
+        inside = np.minimum(q - model.lo, model.hi - q)[BACK_FLEXIONS]
+        r += list(100.0 * np.maximum(0.0, t.flex_margin - inside))  # 0.1 rad short: 10, as 10 mm
+    if t.back_sides:
+        e2 = model.stroke_normal(ft_i)
+        for finger, side in dict(t.back_sides).items():
+            _, ft = _closest(model, BACK_FINGERS[FINGER_NUMBER[finger]])
+            sign = -1.0 if side == "palm" else 1.0
+            r.append(t.side_weight * (1.0 - sign * (model.push(ft) @ e2)))
     return np.asarray(r)
+
+
+FINGER_NUMBER = {"middle": 3, "ring": 4, "little": 5}
+BACK_FLEXIONS = [dg5f.JOINT_NAMES.index(f"{f}_{j}") for f in (3, 4, 5) for j in (2, 3, 4)]
+
+
+def _closest(model: GripModel, geoms) -> tuple[float, np.ndarray]:
+    """The gap and closest points of the finger link nearest the shaft."""
+    return min((model.gap(model.geom[g]) for g in geoms), key=lambda p: p[0])
 
 
 def _bounds(model: GripModel) -> tuple[np.ndarray, np.ndarray]:
@@ -242,10 +297,13 @@ def describe(model: GripModel, x: np.ndarray, cost: float, start: int) -> Candid
     for gid in model.geom.values():
         for sg in model.stick_geoms:
             worst = min(worst, model.gap(gid, sg, distmax=0.01)[0])
+    e2 = model.stroke_normal(model.gap(model.geom[INDEX_GEOM])[1])
+    across = {dg5f.FINGER_NAMES[f]: round(float(model.push(_closest(model, geoms)[1]) @ e2), 2)
+              for f, geoms in BACK_FINGERS.items()}
     return Candidate(hand_qpos=q.copy(), fulcrum_in_palm=fulcrum.copy(), axis_in_palm=axis.copy(), cost=cost,
                      gaps_mm={k: round(v, 2) for k, v in gaps.items()},
                      positions_mm={k: round(v, 1) for k, v in pos.items()},
-                     worst_penetration_mm=round(-worst * 1000, 2), start=start)
+                     worst_penetration_mm=round(-worst * 1000, 2), start=start, across=across)
 
 
 def synthesise(n_starts: int = 16, seed: int = 0, targets: SynthesisTargets = SynthesisTargets(),

@@ -184,7 +184,8 @@ def grasp_yaml(candidate: Candidate, trial: TrialResult, squeeze: dict, note: st
     lines = [f"# {note}",
              f"# Search: cost {candidate.cost:.3f}, start {candidate.start}; gaps to the shaft (mm): {candidate.gaps_mm};",
              f"#   contacts along the stick from the fulcrum (mm, + toward the tip): {candidate.positions_mm};",
-             f"#   deepest link into the stick {candidate.worst_penetration_mm} mm.",
+             f"#   deepest link into the stick {candidate.worst_penetration_mm} mm; back fingers' push across the stroke "
+             f"plane (+ away from the palm): {candidate.across}.",
              f"# Trials (grasp_trials.run_trials): settled fingers {trial.settled_fingers}, settle move "
              f"{trial.settle_move_mm} mm;",
              f"#   wrist strokes hold {trial.arm_hold}, drift {trial.arm_drift_mm} mm; finger strokes hold "

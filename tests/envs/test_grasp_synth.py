@@ -107,3 +107,47 @@ def test_a_pad_torsion_that_is_not_a_patch_size_is_a_config_error(tmp_path):
     bad.write_text(text.replace("pad_torsion: 0.002", "pad_torsion: 2"))  # millimetres, not metres
     with pytest.raises(ConfigError, match="pad_torsion"):
         grasp_lib.load_grasp(str(bad))
+
+
+def test_back_sides_ask_which_side_of_the_shaft_each_back_finger_pushes_from(model):
+    """The shipped grip's middle finger pushes the butt toward the palm (under it, turning the tip
+    down) and its ring away from it: asking for that costs little, asking for the reverse a lot."""
+    g = grasp_lib.load_grasp("five_finger")
+    ax = g.axis_in_palm
+    x = np.r_[g.hand_qpos, g.fulcrum_in_palm, np.arccos(ax[2]), np.arctan2(ax[0], ax[1])]
+    c = grasp_synth.describe(model, x, 0.0, start=61)
+    assert c.across["middle"] < -0.5 and c.across["ring"] > 0.2
+    base = grasp_synth.residuals(model, x, grasp_synth.SynthesisTargets())
+    as_is = grasp_synth.SynthesisTargets(back_sides={"middle": "palm", "ring": "away"})
+    reverse = grasp_synth.SynthesisTargets(back_sides={"middle": "away", "ring": "palm"})
+    r_as_is = grasp_synth.residuals(model, x, as_is)[len(base):]
+    r_reverse = grasp_synth.residuals(model, x, reverse)[len(base):]
+    assert len(r_as_is) == 2
+    np.testing.assert_allclose(r_as_is, 10.0 * (1.0 - np.abs([c.across["middle"], c.across["ring"]])), atol=0.06)  # across: 2 decimals
+    assert np.all(r_reverse > 10.0) and np.all(r_as_is < 8.0)
+
+
+def test_flex_margin_keeps_the_back_fingers_flexions_off_their_limits(model):
+    g = grasp_lib.load_grasp("five_finger")
+    ax = g.axis_in_palm
+    x = np.r_[g.hand_qpos, g.fulcrum_in_palm, np.arccos(ax[2]), np.arctan2(ax[0], ax[1])]
+    n_base = len(grasp_synth.residuals(model, x, grasp_synth.SynthesisTargets()))
+    margin = grasp_synth.SynthesisTargets(flex_margin=0.35)
+    r = grasp_synth.residuals(model, x, margin)[n_base:]
+    assert len(r) == 9  # middle, ring and little: three flexions each
+    ring_3 = grasp_lib.dg5f.JOINT_NAMES.index("4_3")  # 1.47 rad in the shipped grip, its limit 1.571
+    k = grasp_synth.BACK_FLEXIONS.index(ring_3)
+    assert r[k] == pytest.approx(100.0 * (0.35 - (model.hi[ring_3] - g.hand_qpos[ring_3])), abs=1e-9)
+    x_inside = x.copy()
+    x_inside[grasp_synth.BACK_FLEXIONS] = 0.5 * (model.lo + model.hi)[grasp_synth.BACK_FLEXIONS]
+    assert np.all(grasp_synth.residuals(model, x_inside, margin)[-9:] == 0.0)
+
+
+def test_a_back_side_that_is_not_a_back_finger_or_a_side_is_a_config_error(capsys):
+    from dexdrummer.cli import main
+
+    assert main(["grasp-synth", "back_sides=thumb:palm", "n_starts=1", "out=/nonexistent/x.yaml"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "back_sides" in err[0] and "thumb" in err[0]
+    with pytest.raises(ValueError, match="flex_margin"):
+        grasp_synth.SynthesisTargets(flex_margin=35.0)  # degrees, not radians
