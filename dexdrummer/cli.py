@@ -278,7 +278,11 @@ def _synthesis_targets(own: dict):
         finger, _, side = item.partition(":")
         sides[finger.strip()] = side.strip()
     try:
-        return SynthesisTargets(back_sides=sides, flex_margin=float(own.get("flex_margin", 0.0)))
+        margin = float(own.get("flex_margin", 0.0))
+    except ValueError:
+        raise ConfigError(f"flex_margin must be a number of radians, not {own['flex_margin']!r}") from None
+    try:
+        return SynthesisTargets(back_sides=sides, flex_margin=margin)
     except ValueError as exc:
         raise ConfigError(f"grasp-synth {exc}") from None
 

@@ -149,5 +149,8 @@ def test_a_back_side_that_is_not_a_back_finger_or_a_side_is_a_config_error(capsy
     assert main(["grasp-synth", "back_sides=thumb:palm", "n_starts=1", "out=/nonexistent/x.yaml"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "back_sides" in err[0] and "thumb" in err[0]
+    assert main(["grasp-synth", "flex_margin=abc", "n_starts=1", "out=/nonexistent/x.yaml"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "flex_margin" in err[0] and "'abc'" in err[0]
     with pytest.raises(ValueError, match="flex_margin"):
         grasp_synth.SynthesisTargets(flex_margin=35.0)  # degrees, not radians
