@@ -123,7 +123,8 @@ def test_back_sides_ask_which_side_of_the_shaft_each_back_finger_pushes_from(mod
     r_as_is = grasp_synth.residuals(model, x, as_is)[len(base):]
     r_reverse = grasp_synth.residuals(model, x, reverse)[len(base):]
     assert len(r_as_is) == 2
-    np.testing.assert_allclose(r_as_is, 10.0 * (1.0 - np.abs([c.across["middle"], c.across["ring"]])), atol=0.06)  # across: 2 decimals
+    pushes = np.abs([c.across["middle"], c.across["ring"]])
+    np.testing.assert_allclose(r_as_is, 10.0 * (1.0 - pushes), atol=0.06)  # across has 2 decimals
     assert np.all(r_reverse > 10.0) and np.all(r_as_is < 8.0)
 
 
@@ -135,7 +136,7 @@ def test_flex_margin_keeps_the_back_fingers_flexions_off_their_limits(model):
     margin = grasp_synth.SynthesisTargets(flex_margin=0.35)
     r = grasp_synth.residuals(model, x, margin)[n_base:]
     assert len(r) == 9  # middle, ring and little: three flexions each
-    ring_3 = grasp_lib.dg5f.JOINT_NAMES.index("4_3")  # 1.47 rad in the shipped grip, its limit 1.571
+    ring_3 = grasp_lib.dg5f.JOINT_NAMES.index("4_3")  # 1.46 rad in the shipped grip, its limit 1.571
     k = grasp_synth.BACK_FLEXIONS.index(ring_3)
     assert r[k] == pytest.approx(100.0 * (0.35 - (model.hi[ring_3] - g.hand_qpos[ring_3])), abs=1e-9)
     x_inside = x.copy()
