@@ -211,6 +211,15 @@ def _unpack(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return x[:20], x[20:23], _axis(x[23], x[24])
 
 
+FINGER_NUMBER = {"middle": 3, "ring": 4, "little": 5}
+BACK_FLEXIONS = [dg5f.JOINT_NAMES.index(f"{f}_{j}") for f in (3, 4, 5) for j in (2, 3, 4)]
+
+
+def _closest(model: GripModel, geoms) -> tuple[float, np.ndarray]:
+    """The gap and closest points of the finger link nearest the shaft."""
+    return min((model.gap(model.geom[g]) for g in geoms), key=lambda p: p[0])
+
+
 def residuals(model: GripModel, x: np.ndarray, t: SynthesisTargets) -> np.ndarray:
     """The search's residuals in millimetres (and millimetre-like scales for angles)."""
     q, fulcrum, axis = _unpack(x)
@@ -222,11 +231,11 @@ def residuals(model: GripModel, x: np.ndarray, t: SynthesisTargets) -> np.ndarra
     r += [(g_t - t.contact_gap) * mm * 2, (g_i - t.contact_gap) * mm * 2]
     r += [model.along(ft_t[3:]) * mm * 0.5, (model.along(ft_i[3:]) - t.index_offset) * mm * 0.5]
     r += [(1.0 + model.stick_normal(ft_t) @ model.stick_normal(ft_i)) * 20.0]  # antipodal
+    back_ft = {}
     for (finger, geoms), offset in zip(BACK_FINGERS.items(), t.back_offsets):
         w = t.little_weight if finger == 5 else 1.0
-        gaps = [model.gap(model.geom[g]) for g in geoms]
-        g, ft = min(gaps, key=lambda p: p[0])
-        r += [w * (g - t.contact_gap) * mm, w * 0.2 * (model.along(ft[3:]) - offset) * mm]
+        g, back_ft[finger] = _closest(model, geoms)
+        r += [w * (g - t.contact_gap) * mm, w * 0.2 * (model.along(back_ft[finger][3:]) - offset) * mm]
     touching = {THUMB_GEOM, INDEX_GEOM, *(g for gs in BACK_FINGERS.values() for g in gs)}
     for name, gid in model.geom.items():
         for sg in model.stick_geoms:
@@ -243,19 +252,9 @@ def residuals(model: GripModel, x: np.ndarray, t: SynthesisTargets) -> np.ndarra
     if t.back_sides:
         e2 = model.stroke_normal(ft_i)
         for finger, side in dict(t.back_sides).items():
-            _, ft = _closest(model, BACK_FINGERS[FINGER_NUMBER[finger]])
             sign = -1.0 if side == "palm" else 1.0
-            r.append(t.side_weight * (1.0 - sign * (model.push(ft) @ e2)))
+            r.append(t.side_weight * (1.0 - sign * (model.push(back_ft[FINGER_NUMBER[finger]]) @ e2)))
     return np.asarray(r)
-
-
-FINGER_NUMBER = {"middle": 3, "ring": 4, "little": 5}
-BACK_FLEXIONS = [dg5f.JOINT_NAMES.index(f"{f}_{j}") for f in (3, 4, 5) for j in (2, 3, 4)]
-
-
-def _closest(model: GripModel, geoms) -> tuple[float, np.ndarray]:
-    """The gap and closest points of the finger link nearest the shaft."""
-    return min((model.gap(model.geom[g]) for g in geoms), key=lambda p: p[0])
 
 
 def _bounds(model: GripModel) -> tuple[np.ndarray, np.ndarray]:
@@ -288,18 +287,19 @@ def describe(model: GripModel, x: np.ndarray, cost: float, start: int) -> Candid
     gaps, pos = {}, {}
     g, ft = model.gap(model.geom[THUMB_GEOM])
     gaps["thumb"], pos["thumb"] = g * 1000, model.along(ft[3:]) * 1000
-    g, ft = model.gap(model.geom[INDEX_GEOM])
-    gaps["index"], pos["index"] = g * 1000, model.along(ft[3:]) * 1000
+    g, ft_i = model.gap(model.geom[INDEX_GEOM])
+    gaps["index"], pos["index"] = g * 1000, model.along(ft_i[3:]) * 1000
+    e2 = model.stroke_normal(ft_i)
+    across = {}
     for finger, geoms in BACK_FINGERS.items():
-        g, ft = min((model.gap(model.geom[n]) for n in geoms), key=lambda p: p[0])
-        gaps[dg5f.FINGER_NAMES[finger]], pos[dg5f.FINGER_NAMES[finger]] = g * 1000, model.along(ft[3:]) * 1000
+        name = dg5f.FINGER_NAMES[finger]
+        g, ft = _closest(model, geoms)
+        gaps[name], pos[name] = g * 1000, model.along(ft[3:]) * 1000
+        across[name] = round(float(model.push(ft) @ e2), 2)
     worst = 0.0
     for gid in model.geom.values():
         for sg in model.stick_geoms:
             worst = min(worst, model.gap(gid, sg, distmax=0.01)[0])
-    e2 = model.stroke_normal(model.gap(model.geom[INDEX_GEOM])[1])
-    across = {dg5f.FINGER_NAMES[f]: round(float(model.push(_closest(model, geoms)[1]) @ e2), 2)
-              for f, geoms in BACK_FINGERS.items()}
     return Candidate(hand_qpos=q.copy(), fulcrum_in_palm=fulcrum.copy(), axis_in_palm=axis.copy(), cost=cost,
                      gaps_mm={k: round(v, 2) for k, v in gaps.items()},
                      positions_mm={k: round(v, 1) for k, v in pos.items()},
