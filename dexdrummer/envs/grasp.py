@@ -52,6 +52,9 @@ class GraspSpec:
     # 9.5 mm at 0 (bimanual 13.4 / 9.9 -> 8.3 / 8.2 mm), and a 60 s Groove funk segment held 0.80
     # -> 0.87. matched.yaml's two-point pinch keeps 0.005 against rolling out of it.
     pad_rolling: float = 0.005
+    # s: the time constant of the middle, ring and little fingers' contacts with the stick
+    # (``contact.soften_contacts``); None keeps the grip's stiffest (``contact.grip_solref``).
+    back_timeconst: float | None = None
     close_s: float = 0.6
     settle_max_s: float = 1.5
     still_speed: float = 0.002
@@ -100,16 +103,21 @@ def load_grasp(name: str = "five_finger") -> GraspSpec:
     for key in ("pad_torsion", "pad_rolling"):
         if not 0.0 <= float(data.get(key, 0.0)) <= 0.05:
             raise ConfigError(f"{path}: {key} is a length in metres, within [0, 0.05]")
+    back = data.get("back_timeconst")
+    if back is not None and not (isinstance(back, (int, float)) and BACK_TIMECONST_RANGE[0] <= back <= BACK_TIMECONST_RANGE[1]):
+        raise ConfigError(f"{path}: back_timeconst is a contact time constant in seconds, within "
+                          f"[{BACK_TIMECONST_RANGE[0]}, {BACK_TIMECONST_RANGE[1]}], or null")
     kp = data.get("flex_kp", 5.0)
     if isinstance(kp, list) and len(kp) != 5:
         raise ConfigError(f"{path}: flex_kp must be one stiffness or five (thumb, index, middle, ring, little)")
     return GraspSpec(squeeze=squeeze, hand_qpos=np.array([float(q[n]) for n in dg5f.JOINT_NAMES]),
                      fulcrum_in_palm=np.asarray(data.pop("fulcrum_in_palm"), float),
                      axis_in_palm=np.asarray(data.pop("axis_in_palm"), float), name=path.stem,
-                     **{k: (tuple(float(x) for x in v) if isinstance(v, list) else float(v))
+                     **{k: (tuple(float(x) for x in v) if isinstance(v, list) else None if v is None else float(v))
                         for k, v in data.items()})
 
 
+BACK_TIMECONST_RANGE = (0.002, 0.05)  # s: MuJoCo's floor at a 1 ms step; beyond 50 ms a finger sinks in
 MAX_SQUEEZE_TORQUE = dg5f.RATED_TORQUE  # a held squeeze within the joints' rated torque
 FLEX_MASK = np.array([j.kind == "flex" for f in sorted(dg5f.FINGERS) for j in dg5f.FINGERS[f]])
 FINGER_OF_JOINT = np.array([f for f in sorted(dg5f.FINGERS) for _ in dg5f.FINGERS[f]])

@@ -113,3 +113,47 @@ def test_grasp_synth_writes_a_grasp_file_the_stage_loads(tmp_path, capsys):
     assert g.squeeze == "torque" and g.hand_qpos.shape == (20,)
     assert out.read_text().startswith("# Written by `dexdrummer grasp-synth n_starts=2 seed=0 top=1`")
     assert main(["grasp-synth", f"out={tmp_path}"]) == 2  # a directory is not a grasp file
+
+
+def test_the_back_fingers_contacts_yield_as_the_grip_file_asks_and_keep_the_sticks_friction(unimanual_cfg, tmp_path):
+    from dexdrummer.envs.composer_env import make_composer_env
+    from dexdrummer.envs.config import VariationConfig
+    from dexdrummer.envs.grasp import CONF_DIR
+    from dexdrummer.envs.models.contact import grip_solref
+
+    text = "\n".join(line for line in (CONF_DIR / "five_finger.yaml").read_text().splitlines()
+                     if not line.startswith("back_timeconst"))
+    soft = tmp_path / "soft.yaml"
+    soft.write_text(text + "\nback_timeconst: 0.02\n")
+    cfg = replace(unimanual_cfg, grasp=str(soft), variation=VariationConfig(stick_friction=0.2))
+    env = make_composer_env(cfg, seed=3)
+    env.reset()
+    m = env.physics.model
+    hand = env.task.hands[0]
+    back = env.physics.bind(hand.link_geoms(4)).element_id  # the ring finger's links
+    pinch = env.physics.bind(hand.link_geoms(2)).element_id  # the index's
+    assert np.allclose(m.geom_solref[back], (0.02, 1.0)) and np.all(m.geom_priority[back] > 0)
+    assert np.allclose(m.geom_solref[pinch], grip_solref(cfg.physics_timestep)) and np.all(m.geom_priority[pinch] == 0)
+    # The softened links' priority makes their friction the contact's, so they take the varied
+    # stick's when it is the larger, as MuJoCo does between equals.
+    stick = m.geom_friction[env.physics.bind(env.task.sticks[0].geoms).element_id, 0].max()
+    assert np.allclose(m.geom_friction[back, 0], max(1.0, stick))
+    drawn = []
+    for seed in range(6):  # draws above and below the hand's 1.0
+        env.task.initialize_episode(env.physics, np.random.RandomState(seed))
+        drawn.append(m.geom_friction[env.physics.bind(env.task.sticks[0].geoms).element_id, 0].max())
+        assert np.allclose(m.geom_friction[back, 0], max(1.0, drawn[-1]))
+    assert min(drawn) < 1.0 < max(drawn)
+
+
+@pytest.mark.parametrize("value", ["0.5", "0.0001", "soft"])
+def test_a_back_timeconst_that_is_not_a_contact_time_constant_is_a_config_error(tmp_path, value):
+    from dexdrummer.config import ConfigError
+    from dexdrummer.envs.grasp import CONF_DIR, load_grasp
+
+    bad = tmp_path / "bad.yaml"
+    text = "\n".join(line for line in (CONF_DIR / "five_finger.yaml").read_text().splitlines()
+                     if not line.startswith("back_timeconst"))
+    bad.write_text(text + f"\nback_timeconst: {value}\n")
+    with pytest.raises(ConfigError, match="back_timeconst"):
+        load_grasp(str(bad))

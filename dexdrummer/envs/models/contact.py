@@ -48,6 +48,19 @@ def set_grip_contacts(geoms, timestep: float, torsion: float | None = None, roll
         geom.friction = (slide, spin if torsion is None else torsion, roll if rolling is None else rolling)
 
 
+def soften_contacts(model, geom_ids, timeconst: float) -> None:
+    """Gives the geoms ``geom_ids`` of a compiled model (``mujoco.MjModel``; a hand's back-finger
+    links) contacts of time constant ``timeconst`` (s) with the stick: a pad that yields, where the
+    grip's stiff default chatters. A geom of higher priority sets all of a contact's parameters
+    (solref, solimp, friction, condim), so these links' friction must follow the stick's where it
+    is varied (``SongTask`` takes the larger of the two, as MuJoCo does between equals)."""
+    model.geom_solref[geom_ids] = (float(timeconst), GRIP["solref"][1])
+    model.geom_priority[geom_ids] = SOFT_PRIORITY
+
+
+SOFT_PRIORITY = 2  # above the stick's 0 (and the drum heads' 1, which a hand never touches)
+
+
 # Drum heads (robot_specs.md section 4): about 4 ms of contact and a restitution near 0.6.
 # priority makes the head's settings win over the stick's in stick-head contacts.
 HEAD = dict(condim=3, friction=(0.6, 0.005, 0.0001), solref=(0.008, 0.16), solimp=(0.95, 0.99, 0.001),

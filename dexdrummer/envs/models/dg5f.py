@@ -185,6 +185,10 @@ class DG5F(composer.Entity):
         """The link moved by ``rj_dg_<joint_name>``, e.g. ``body("2_3")`` (index middle phalanx)."""
         return self._bodies[joint_name]
 
+    def link_geoms(self, finger: int) -> list:
+        """The collision geoms on finger ``finger``'s links (1 thumb .. 5 little), its pad included."""
+        return [g for spec in FINGERS[finger] for g in self._bodies[spec.name].find_all("geom", immediate_children_only=True)]
+
     @property
     def touch_sensors(self):
         return tuple(self._touch[f] for f in sorted(self._touch))
