@@ -309,7 +309,8 @@ def _cmd_grasp_synth(args: argparse.Namespace) -> int:
         raise ConfigError("n_starts and top must be at least 1")
     model = grasp_synth.GripModel(timestep=cfg.physics_timestep,
                                   pad_torsion=grasp_trials.DEFAULT_SQUEEZE.get("pad_torsion"),
-                                  pad_rolling=grasp_trials.DEFAULT_SQUEEZE.get("pad_rolling"))
+                                  pad_rolling=grasp_trials.DEFAULT_SQUEEZE.get("pad_rolling"),
+                                  back_timeconst=grasp_trials.DEFAULT_SQUEEZE.get("back_timeconst"))
     print(f"searching from {n_starts} starts (seed {seed}) ...", file=sys.stderr)
     candidates = grasp_synth.synthesise(n_starts=n_starts, seed=seed, model=model, targets=targets)
     stroke = finger_params(compose(hydra))

@@ -134,7 +134,7 @@ def check_finger_strokes(cfg: TaskConfig, rates_hz=(2.0, 4.0), duration_s: float
     (``planning.finger_stroke``, added to the settled finger targets). Needs the reactive grasp
     (the fixed grasp has no finger actions). Any other hand holds its starting pose."""
     from dexdrummer.envs.models.dg5f import FINGER_NAMES
-    from dexdrummer.planning.finger_stroke import FingerStrokeParams, finger_offsets, periodic_profile
+    from dexdrummer.planning.finger_stroke import FingerStrokeParams, finger_offsets, finger_profiles, periodic_profile
 
     if cfg.grasp_mode != "reactive":
         raise ValueError("finger strokes need task.grasp_mode=reactive (the fixed grasp has no finger actions)")
@@ -167,9 +167,10 @@ def check_finger_strokes(cfg: TaskConfig, rates_hz=(2.0, 4.0), duration_s: float
                     task.contact_samples[:] = 0.0
                     task.pd_samples = 0
                 # The stroke starts at the top: a quarter period before the first strike.
-                t = (k - n_ramp + 1) * run.control_timestep + 0.5 / rate + stroke.lead_s
+                t = (k - n_ramp + 1) * run.control_timestep + 0.5 / rate
                 fingers = task.settled.hand_targets.copy()
-                fingers[hand] += finger_offsets(periodic_profile(np.array([t]), rate), stroke)[0]
+                press = finger_profiles(lambda tt: periodic_profile(tt, rate), np.array([t]), stroke)
+                fingers[hand] += finger_offsets(press, stroke)[0]
                 action[:, 7:] = task.normalise_hand(fingers)
             env.step(action.reshape(-1))
             if record is not None:

@@ -104,13 +104,14 @@ class GripModel:
     does for the palm-down hand of the stage. The physics options and the hand-stick contacts
     are the stage's, so a trial here settles and slips as the stage would; ``pad_torsion`` is the
     grip's torsional friction (``GraspSpec.pad_torsion``; None keeps ``contact.GRIP``'s, and
-    ``dexdrummer grasp-synth`` gives the one its grasp file will have), ``pad_rolling`` its rolling one.
+    ``dexdrummer grasp-synth`` gives the one its grasp file will have), ``pad_rolling`` its rolling one,
+    ``back_timeconst`` the back fingers' contact time constant (``GraspSpec.back_timeconst``).
     """
 
     WRIST_KP, WRIST_KV = 200.0, 4.0
 
     def __init__(self, timestep: float = contact.PHYSICS_OPTIONS["timestep"], pad_torsion: float | None = None,
-                 pad_rolling: float | None = None):
+                 pad_rolling: float | None = None, back_timeconst: float | None = None):
         root = mjcf.RootElement(model="grip_synthesis")
         root.option.set_attributes(**{**contact.PHYSICS_OPTIONS, "timestep": timestep})
         root.option.gravity = (9.81, 0.0, 0.0)  # palm down: the palm normal (+x) points at the floor
@@ -130,6 +131,9 @@ class GripModel:
         self.physics = mjcf.Physics.from_mjcf_model(root)
         p = self.physics
         m = p.model
+        if back_timeconst is not None:
+            back = [p.bind(g).element_id for f in (3, 4, 5) for g in self.hand.link_geoms(f)]
+            contact.soften_contacts(m.ptr, back, back_timeconst)
         self.m, self.d = m.ptr, p.data.ptr
         self.hand_qadr = np.array([m.jnt_qposadr[p.bind(j).element_id] for j in self.hand.joints])
         self.lo = m.jnt_range[[p.bind(j).element_id for j in self.hand.joints], 0].copy()

@@ -112,13 +112,13 @@ def finger_nominal(task, physics, params) -> Nominal:
     fingers strike at the hand's hit times (``planning.finger_stroke``) around the settled grasp."""
     from dexdrummer.config import ConfigError
     from dexdrummer.envs.scripted import plan_stroke
-    from dexdrummer.planning.finger_stroke import finger_offsets, score_profile
+    from dexdrummer.planning.finger_stroke import finger_offsets, finger_profiles, score_profile
 
     if task.cfg.grasp_mode != "reactive":
         raise ConfigError("planner.stroke=fingers needs the reactive grasp (grasp=reactive)")
     hand_of = np.asarray(task.hands_of_hits.hand_of_hit)
     dt, n = task.cfg.control_timestep, task.n_steps
-    t = np.arange(n + 1) * dt + params.lead_s
+    t = np.arange(n + 1) * dt
     start = task.settled.qpos[task._arm_joint_qadr]
     top = start.copy()
     hand = np.repeat(task.settled.hand_targets[None], n + 1, axis=0)
@@ -131,8 +131,9 @@ def finger_nominal(task, physics, params) -> Nominal:
         if not pieces:
             continue
         top[h] = plan_stroke(task, physics, h, pieces[0], lift=params.lift, press=0.0).q_top
-        profile = score_profile(t, np.array([hit.time_s for hit in mine]), params.max_stroke_s)
-        hand[:, h] += finger_offsets(profile, params)
+        times = np.array([hit.time_s for hit in mine])
+        hand[:, h] += finger_offsets(finger_profiles(lambda tt: score_profile(tt, times, params.max_stroke_s), t, params),
+                                     params)
     ramp = max(int(round(0.3 / dt)), 1)  # the lead-in brings the arm over the piece
     a = np.minimum(np.arange(n + 1) / ramp, 1.0)[:, None, None]
     return Nominal(start[None] + a * (top - start)[None], hand)

@@ -25,6 +25,8 @@ FINGERS = ("thumb", "index", "middle", "ring", "little")
 # 1_4, the _2, _3 and _4 of the others.
 FLEXION = {"thumb": (2, 3), "index": (5, 6, 7), "middle": (9, 10, 11), "ring": (13, 14, 15), "little": (17, 18, 19)}
 N_HAND_JOINTS = 20
+FINGER_OF_JOINT = np.arange(N_HAND_JOINTS) // 4  # each joint's finger (0 thumb .. 4 little): four joints a finger
+MAX_FINGER_LEAD_S = 0.1
 
 
 @dataclass(frozen=True)
@@ -34,6 +36,8 @@ class FingerStrokeParams:
     top: dict = field(default_factory=lambda: {"index": 0.05, "middle": -0.05, "ring": -0.2})  # at the top
     max_stroke_s: float = 0.5  # in longer gaps the stick waits at the top
     lead_s: float = 0.01  # the press leads the strike by this much
+    # s, a finger's own lead on top of lead_s (the back fingers moving ahead of the index, say)
+    finger_lead_s: dict = field(default_factory=dict)
     lift: float = 0.025  # m: where the arm holds the settled grasp's tip above the piece
 
     def __post_init__(self):
@@ -47,6 +51,11 @@ class FingerStrokeParams:
                                      f"({len(FLEXION[finger])}), not {rad}")
                 if not np.all(np.abs(per_joint) <= 1.0):
                     raise ValueError(f"finger stroke {side}.{finger} must be within +-1 rad, not {rad}")
+        for finger, lead in dict(self.finger_lead_s).items():
+            if finger not in FINGERS:
+                raise ValueError(f"finger stroke finger_lead_s: unknown finger {finger!r} (fingers: {', '.join(FINGERS)})")
+            if not abs(float(lead)) <= MAX_FINGER_LEAD_S:
+                raise ValueError(f"finger stroke finger_lead_s.{finger} must be within +-{MAX_FINGER_LEAD_S} s, not {lead}")
         if not self.max_stroke_s > 0:
             raise ValueError(f"finger stroke max_stroke_s must be positive, not {self.max_stroke_s}")
 
@@ -89,10 +98,20 @@ def score_profile(t: np.ndarray, hit_times: np.ndarray, max_stroke_s: float) -> 
     return np.where(np.isfinite(nxt) | (since < half), s, 0.0)
 
 
+def finger_profiles(profile, t: np.ndarray, params: FingerStrokeParams) -> np.ndarray:
+    """(len(t), 5) each finger's press at times ``t``: ``profile`` (times -> press) read ``lead_s``
+    and the finger's own ``finger_lead_s`` ahead."""
+    t = np.asarray(t, dtype=np.float64)
+    leads = dict(params.finger_lead_s)
+    return np.stack([profile(t + params.lead_s + float(leads.get(f, 0.0))) for f in FINGERS], axis=1)
+
+
 def finger_offsets(profile: np.ndarray, params: FingerStrokeParams) -> np.ndarray:
-    """(len(profile), 20) finger target offsets for a press profile."""
+    """(n, 20) finger target offsets for a press profile: (n,) one for every finger, or (n, 5) one
+    per finger (``finger_profiles``)."""
     strike, top = joint_weights(params)
-    s = np.asarray(profile, dtype=np.float64)[:, None]
+    s = np.asarray(profile, dtype=np.float64)
+    s = s[:, FINGER_OF_JOINT] if s.ndim == 2 else s[:, None]
     return s * strike + (1.0 - s) * top
 
 

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from dexdrummer.envs.models.dg5f import FINGER_NAMES, FINGERS, JOINT_NAMES
-from dexdrummer.planning.finger_stroke import (FLEXION, FingerStrokeParams, finger_offsets, periodic_profile,
-                                               score_profile)
+from dexdrummer.planning.finger_stroke import (FLEXION, FingerStrokeParams, finger_offsets, finger_profiles,
+                                               periodic_profile, score_profile)
 
 
 def test_the_flexion_table_is_the_hand_s():
@@ -55,7 +55,29 @@ def test_a_finger_may_take_one_offset_per_flexion_joint():
     assert top[JOINT_NAMES.index("4_2")] == 0.0 and strike[JOINT_NAMES.index("1_3")] == 0.0
 
 
+def test_a_finger_with_its_own_lead_presses_that_much_ahead_of_the_others():
+    rate = 4.0
+    p = FingerStrokeParams(strike={"middle": 0.1, "index": 0.1}, top={}, lead_s=0.01, finger_lead_s={"middle": 0.03})
+    t = np.linspace(0.0, 1.0, 41)
+    press = finger_profiles(lambda tt: periodic_profile(tt, rate), t, p)
+    assert press.shape == (41, 5)
+    assert np.allclose(press[:, 2], periodic_profile(t + 0.04, rate))  # the middle: 10 + 30 ms ahead
+    assert np.allclose(press[:, 1], periodic_profile(t + 0.01, rate))  # the index: the stroke's lead only
+    offsets = finger_offsets(press, p)
+    assert np.allclose(offsets[:, JOINT_NAMES.index("3_3")], 0.1 * press[:, 2])
+    assert np.allclose(offsets[:, JOINT_NAMES.index("2_2")], 0.1 * press[:, 1])
+    # With no leads of their own every finger shares the one profile, as before.
+    same = FingerStrokeParams(strike={"middle": 0.1}, top={"ring": -0.2})
+    shared = periodic_profile(t + same.lead_s, rate)
+    assert np.allclose(finger_offsets(finger_profiles(lambda tt: periodic_profile(tt, rate), t, same), same),
+                       finger_offsets(shared, same))
+
+
 def test_impossible_stroke_parameters_are_refused():
+    with pytest.raises(ValueError, match="finger_lead_s"):
+        FingerStrokeParams(finger_lead_s={"wrist": 0.01})
+    with pytest.raises(ValueError, match="finger_lead_s.ring"):
+        FingerStrokeParams(finger_lead_s={"ring": 0.5})
     with pytest.raises(ValueError, match="strike.ring"):
         FingerStrokeParams(strike={"ring": 2.0})
     with pytest.raises(ValueError, match="one per flexion joint"):
