@@ -157,3 +157,19 @@ def test_a_back_timeconst_that_is_not_a_contact_time_constant_is_a_config_error(
     bad.write_text(text + f"\nback_timeconst: {value}\n")
     with pytest.raises(ConfigError, match="back_timeconst"):
         load_grasp(str(bad))
+
+
+def test_back_fingers_that_yield_and_follow_stay_on_the_shaft_through_finger_strokes(unimanual_cfg):
+    """five_finger_follow (soft back-finger contacts, a spring of a ring) and its stroke against the
+    default grip's: the back fingers touch the shaft most of the stroke, not only at its ends."""
+    from dexdrummer.config import compose
+    from dexdrummer.envs.grasp_check import check_finger_strokes
+    from dexdrummer.planning.actions import finger_params
+
+    (stiff,) = check_finger_strokes(replace(unimanual_cfg, grasp="five_finger"), rates_hz=(2.0,), duration_s=2.0)
+    (follow,) = check_finger_strokes(replace(unimanual_cfg, grasp="five_finger_follow"), rates_hz=(2.0,),
+                                     duration_s=2.0, stroke=finger_params(compose(["planner=five_finger_follow"])))
+    assert follow.hold_ratio == 1.0 and follow.single_hit_cycles >= 3 and follow.tip_peak_to_peak_mm > 30.0
+    for finger in ("middle", "ring"):  # measured 0.70 / 0.55 against 0.25 / 0.22
+        assert follow.finger_contact_fraction[finger] > 0.45
+        assert follow.finger_contact_fraction[finger] > 2 * stiff.finger_contact_fraction[finger]
