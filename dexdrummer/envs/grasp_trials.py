@@ -18,7 +18,7 @@ import numpy as np
 from dexdrummer.envs import grasp as grasp_lib
 from dexdrummer.envs.grasp_synth import Candidate, GripModel
 from dexdrummer.envs.models import dg5f
-from dexdrummer.planning.finger_stroke import FingerStrokeParams, finger_offsets, finger_profiles, periodic_profile
+from dexdrummer.planning.finger_stroke import FingerStrokeParams, finger_offsets, periodic_profile
 
 @dataclass
 class TrialResult:
@@ -141,9 +141,7 @@ def run_trials(model: GripModel, candidate: Candidate, squeeze: dict | None = No
                                     wrist=lambda t: wrist_rad * (np.abs(np.sin(np.pi * rate_hz * t)) - 0.5))
     targets = settle(model, spec)
     drift_f, held_f, tip, touch = _stroke(
-        model, targets, duration_s,
-        fingers=lambda t: finger_offsets(finger_profiles(lambda tt: periodic_profile(tt, rate_hz), np.array([t]), stroke),
-                                         stroke)[0])
+        model, targets, duration_s, fingers=lambda t: finger_offsets(periodic_profile(np.array([t]), rate_hz), stroke)[0])
     tail = slice(len(tip) // 4, None)  # after the first strokes have set in
     fraction = {name: round(float(np.mean([name in s for s in touch])), 3) for name in dg5f.FINGER_NAMES.values()}
     return TrialResult(settle_move_mm=round(settle_move, 2), settled_fingers=settled,
