@@ -9,7 +9,7 @@ It runs once per model, and every episode starts from the settled state.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
@@ -101,7 +101,7 @@ def load_grasp(name: str = "five_finger") -> GraspSpec:
     if float(data.get("flex_force", 1.0)) > dg5f.STALL_TORQUE:
         raise ConfigError(f"{path}: flex_force above the DG-5F's stall torque ({dg5f.STALL_TORQUE} N m)")
     for key in ("pad_torsion", "pad_rolling"):
-        if not 0.0 <= float(data.get(key, 0.0)) <= 0.05:
+        if not (isinstance(data.get(key, 0.0), (int, float)) and 0.0 <= data.get(key, 0.0) <= 0.05):
             raise ConfigError(f"{path}: {key} is a length in metres, within [0, 0.05]")
     back = data.get("back_timeconst")
     if back is not None and not (isinstance(back, (int, float)) and BACK_TIMECONST_RANGE[0] <= back <= BACK_TIMECONST_RANGE[1]):
@@ -110,11 +110,17 @@ def load_grasp(name: str = "five_finger") -> GraspSpec:
     kp = data.get("flex_kp", 5.0)
     if isinstance(kp, list) and len(kp) != 5:
         raise ConfigError(f"{path}: flex_kp must be one stiffness or five (thumb, index, middle, ring, little)")
-    return GraspSpec(squeeze=squeeze, hand_qpos=np.array([float(q[n]) for n in dg5f.JOINT_NAMES]),
-                     fulcrum_in_palm=np.asarray(data.pop("fulcrum_in_palm"), float),
-                     axis_in_palm=np.asarray(data.pop("axis_in_palm"), float), name=path.stem,
-                     **{k: (tuple(float(x) for x in v) if isinstance(v, list) else None if v is None else float(v))
-                        for k, v in data.items()})
+    unknown = sorted(set(data) - {f.name for f in fields(GraspSpec)} - {"fulcrum_in_palm", "axis_in_palm"})
+    if unknown:
+        raise ConfigError(f"{path}: unknown keys {unknown} (a grip file's keys are GraspSpec's fields)")
+    try:
+        return GraspSpec(squeeze=squeeze, hand_qpos=np.array([float(q[n]) for n in dg5f.JOINT_NAMES]),
+                         fulcrum_in_palm=np.asarray(data.pop("fulcrum_in_palm"), float),
+                         axis_in_palm=np.asarray(data.pop("axis_in_palm"), float), name=path.stem,
+                         **{k: (tuple(float(x) for x in v) if isinstance(v, list) else None if v is None else float(v))
+                            for k, v in data.items()})
+    except (TypeError, ValueError, KeyError) as exc:  # a value of the wrong kind
+        raise ConfigError(f"{path}: {exc}") from None
 
 
 BACK_TIMECONST_RANGE = (0.002, 0.05)  # s: MuJoCo's floor at a 1 ms step; beyond 50 ms a finger sinks in

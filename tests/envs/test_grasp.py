@@ -146,17 +146,19 @@ def test_the_back_fingers_contacts_yield_as_the_grip_file_asks_and_keep_the_stic
     assert min(drawn) < 1.0 < max(drawn)
 
 
-@pytest.mark.parametrize("value", ["0.5", "0.0001", "soft"])
-def test_a_back_timeconst_that_is_not_a_contact_time_constant_is_a_config_error(tmp_path, value):
+@pytest.mark.parametrize("entry", ["back_timeconst: 0.5", "back_timeconst: 0.0001", "back_timeconst: soft",
+                                   "pad_torsion: null", "flex_kv: stiff", "no_such_key: 1"])
+def test_a_grip_file_value_of_the_wrong_kind_is_a_config_error(tmp_path, entry):
     from dexdrummer.config import ConfigError
     from dexdrummer.envs.grasp import CONF_DIR, load_grasp
 
+    key = entry.split(":")[0]
+    kept = [row for row in (CONF_DIR / "five_finger.yaml").read_text().splitlines() if not row.startswith(key + ":")]
     bad = tmp_path / "bad.yaml"
-    text = "\n".join(line for line in (CONF_DIR / "five_finger.yaml").read_text().splitlines()
-                     if not line.startswith("back_timeconst"))
-    bad.write_text(text + f"\nback_timeconst: {value}\n")
-    with pytest.raises(ConfigError, match="back_timeconst"):
+    bad.write_text("\n".join(kept) + f"\n{entry}\n")
+    with pytest.raises(ConfigError, match="bad.yaml") as err:  # one line naming the file and what is wrong
         load_grasp(str(bad))
+    assert "\n" not in str(err.value) and (key in str(err.value) or "stiff" in str(err.value))
 
 
 def test_back_fingers_that_yield_and_follow_stay_on_the_shaft_through_finger_strokes(unimanual_cfg):
