@@ -140,6 +140,7 @@ def run_trials(model: GripModel, candidate: Candidate, squeeze: dict | None = No
     drift_a, held_a, _, _ = _stroke(model, targets, duration_s,
                                     wrist=lambda t: wrist_rad * (np.abs(np.sin(np.pi * rate_hz * t)) - 0.5))
     targets = settle(model, spec)
+    # The stroke's offsets without its leads (lead_s, finger_lead_s): the shipped grip was ranked so.
     drift_f, held_f, tip, touch = _stroke(
         model, targets, duration_s, fingers=lambda t: finger_offsets(periodic_profile(np.array([t]), rate_hz), stroke)[0])
     tail = slice(len(tip) // 4, None)  # after the first strokes have set in
