@@ -101,7 +101,8 @@ def load_grasp(name: str = "five_finger") -> GraspSpec:
     if float(data.get("flex_force", 1.0)) > dg5f.STALL_TORQUE:
         raise ConfigError(f"{path}: flex_force above the DG-5F's stall torque ({dg5f.STALL_TORQUE} N m)")
     for key in ("pad_torsion", "pad_rolling"):
-        if not (isinstance(data.get(key, 0.0), (int, float)) and 0.0 <= data.get(key, 0.0) <= 0.05):
+        length = data.get(key, 0.0)
+        if not (isinstance(length, (int, float)) and 0.0 <= length <= 0.05):
             raise ConfigError(f"{path}: {key} is a length in metres, within [0, 0.05]")
     back = data.get("back_timeconst")
     if back is not None and not (isinstance(back, (int, float)) and BACK_TIMECONST_RANGE[0] <= back <= BACK_TIMECONST_RANGE[1]):
@@ -110,7 +111,7 @@ def load_grasp(name: str = "five_finger") -> GraspSpec:
     kp = data.get("flex_kp", 5.0)
     if isinstance(kp, list) and len(kp) != 5:
         raise ConfigError(f"{path}: flex_kp must be one stiffness or five (thumb, index, middle, ring, little)")
-    unknown = sorted(set(data) - {f.name for f in fields(GraspSpec)} - {"fulcrum_in_palm", "axis_in_palm"})
+    unknown = sorted(set(data) - {f.name for f in fields(GraspSpec)})
     if unknown:
         raise ConfigError(f"{path}: unknown keys {unknown} (a grip file's keys are GraspSpec's fields)")
     try:

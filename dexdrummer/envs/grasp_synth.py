@@ -132,8 +132,7 @@ class GripModel:
         p = self.physics
         m = p.model
         if back_timeconst is not None:
-            back = [p.bind(g).element_id for f in (3, 4, 5) for g in self.hand.link_geoms(f)]
-            contact.soften_contacts(m.ptr, back, back_timeconst)
+            self.hand.soften_back_fingers(p, back_timeconst)
         self.m, self.d = m.ptr, p.data.ptr
         self.hand_qadr = np.array([m.jnt_qposadr[p.bind(j).element_id] for j in self.hand.joints])
         self.lo = m.jnt_range[[p.bind(j).element_id for j in self.hand.joints], 0].copy()

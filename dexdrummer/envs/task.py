@@ -47,7 +47,6 @@ READY_Q = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.785])
 # middle phalanx and distal link of each finger, which is where a wrapped finger meets the shaft
 # (SongTask._fingers maps them onto the five fingers; they are grouped by finger).
 GRIP_LINKS = ("1_4", "2_3", "2_4", "3_3", "3_4", "4_3", "4_4", "5_3", "5_4")
-BACK_FINGERS = (3, 4, 5)  # middle, ring, little: GraspSpec.back_timeconst softens their contacts
 _FINGER_FIRST_LINK = [0, 1, 3, 5, 7]  # where each finger's columns start in GRIP_LINKS
 
 
@@ -255,10 +254,9 @@ class SongTask(composer.Task):
                                  self.cfg.debounce_s)
         self._nominal_friction = m.geom_friction[self._stick_geom_ids, 0].copy()
         # The back fingers' softened links, per hand (none unless the grasp asks for them).
-        self._soft_geoms = np.array([[physics.bind(g).element_id for f in BACK_FINGERS for g in h.link_geoms(f)]
-                                     for h in self.hands] if self.grasp_spec.back_timeconst is not None else [])
+        tc = self.grasp_spec.back_timeconst
+        self._soft_geoms = np.array([h.soften_back_fingers(physics, tc) for h in self.hands] if tc is not None else [])
         if self._soft_geoms.size:
-            contact.soften_contacts(m.ptr, self._soft_geoms.reshape(-1), self.grasp_spec.back_timeconst)
             self._soft_friction = m.geom_friction[self._soft_geoms, 0].copy()
         self._bound = True
 

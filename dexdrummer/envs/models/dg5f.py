@@ -71,6 +71,7 @@ FINGERS: dict[int, tuple[JointSpec, ...]] = {
 JOINT_NAMES: tuple[str, ...] = tuple(j.name for f in sorted(FINGERS) for j in FINGERS[f])
 N_JOINTS = len(JOINT_NAMES)  # 20
 FINGER_NAMES = {1: "thumb", 2: "index", 3: "middle", 4: "ring", 5: "little"}
+BACK_FINGERS = (3, 4, 5)  # middle, ring, little: those that close round the butt
 
 # Servo recipe (grasp_probe.md, round two).
 POSE_KP, POSE_KV, POSE_FORCE = 30.0, 0.3, 3.0
@@ -188,6 +189,13 @@ class DG5F(composer.Entity):
     def link_geoms(self, finger: int) -> list:
         """The collision geoms on finger ``finger``'s links (1 thumb .. 5 little), its pad included."""
         return [g for spec in FINGERS[finger] for g in self._bodies[spec.name].find_all("geom", immediate_children_only=True)]
+
+    def soften_back_fingers(self, physics, timeconst: float) -> np.ndarray:
+        """Gives the back fingers' links yielding contacts with the stick in ``physics`` (compiled
+        from a model holding this hand; ``contact.soften_contacts``); their geom ids."""
+        ids = np.array([physics.bind(g).element_id for f in BACK_FINGERS for g in self.link_geoms(f)])
+        contact.soften_contacts(physics.model.ptr, ids, timeconst)
+        return ids
 
     @property
     def touch_sensors(self):
