@@ -93,6 +93,11 @@ def test_the_planner_config_reaches_the_stick_plan():
     assert task.hands.pass_window_s == 0.0 and task.hands.max_travel_speed is None
     assert arm_costs(cfg).posture == 0.01
     assert task_config_from(compose([])).hands == HandCosts()  # conf/planner's hands are the code's defaults
+    # The stroke reaches the stage, which holds the grip with that stroke's servo settings.
+    assert task_config_from(compose([])).stroke == "arm"
+    assert task_config_from(compose(["planner.stroke=fingers"])).stroke == "fingers"
+    with pytest.raises(ConfigError, match="planner.stroke"):
+        task_config_from(compose(["planner.stroke=feet"]))
     with pytest.raises(ConfigError):
         compose(["planner.primitives.no_such_key=1"])
 

@@ -50,6 +50,7 @@ class TaskConfig:
     debounce_s: float = 0.03
     grasp: str = "five_finger"
     grasp_mode: str = "reactive"  # or "fixed": finger targets frozen at the settled grasp
+    stroke: str = "arm"  # conf/planner: stroke; "fingers" holds the grip with its finger_stroke servo settings
     stick_friction: float = 1.0
     terminate_on_drop: bool = True
     drop_radius: float = 0.05  # the stick counts as dropped beyond this from its settled place
@@ -65,6 +66,8 @@ class TaskConfig:
             problems.append(f"n_hands must be 1 or 2, not {self.n_hands}")
         if self.grasp_mode not in ("reactive", "fixed"):
             problems.append(f"grasp_mode must be 'reactive' or 'fixed', not {self.grasp_mode!r}")
+        if self.stroke not in ("arm", "fingers"):
+            problems.append(f"planner.stroke must be 'arm' or 'fingers', not {self.stroke!r}")
         if self.lookahead < 1:
             problems.append(f"lookahead must be >= 1, not {self.lookahead}")
         if not self.tempo_factor > 0:

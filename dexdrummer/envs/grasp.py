@@ -9,7 +9,7 @@ It runs once per model, and every episode starts from the settled state.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 
 import numpy as np
@@ -55,6 +55,12 @@ class GraspSpec:
     # s: the time constant of the middle, ring and little fingers' contacts with the stick
     # (``contact.soften_contacts``); None keeps the grip's stiffest (``contact.grip_solref``).
     back_timeconst: float | None = None
+    # The squeeze and servo gains the fingers take for finger strokes (the grip file's
+    # ``finger_stroke`` block: (key, value) pairs of ``FINGER_STROKE_KEYS``), where they differ from
+    # the arm strokes'. The DG-5F's driver sets gains at run time, as a drummer holds the butt
+    # firmly for arm strokes and lets the back fingers follow the stick for finger strokes; the
+    # grip's joints, stick pose and contacts are the hand's and do not change.
+    finger_stroke: tuple = ()
     close_s: float = 0.6
     settle_max_s: float = 1.5
     still_speed: float = 0.002
@@ -67,6 +73,14 @@ class GraspSpec:
         flip = np.array([1.0, -1.0, 1.0])
         return GraspSpec(**{**self.__dict__, "fulcrum_in_palm": self.fulcrum_in_palm * flip,
                             "axis_in_palm": self.axis_in_palm * flip})
+
+    def for_stroke(self, stroke: str) -> "GraspSpec":
+        """The grasp as the hand holds it for ``stroke`` ("arm" or "fingers")."""
+        if stroke not in ("arm", "fingers"):
+            raise ValueError(f"stroke must be 'arm' or 'fingers', not {stroke!r}")
+        if stroke == "fingers" and self.finger_stroke:
+            return replace(self, finger_stroke=(), **dict(self.finger_stroke))
+        return self
 
     def stick_rotation_in_palm(self) -> np.ndarray:
         """A rotation whose x axis is the stick axis (the stick is axisymmetric)."""
@@ -94,12 +108,7 @@ def load_grasp(name: str = "five_finger") -> GraspSpec:
     squeeze = data.pop("squeeze", "relock")
     if squeeze not in ("relock", "torque"):
         raise ConfigError(f"{path}: squeeze must be 'relock' or 'torque', not {squeeze!r}")
-    torque = data.get("squeeze_torque")
-    if torque is not None and (len(torque) != 5 or not all(0.0 < float(t) <= MAX_SQUEEZE_TORQUE for t in torque)):
-        raise ConfigError(f"{path}: squeeze_torque must be five torques in (0, {MAX_SQUEEZE_TORQUE}] N m, the "
-                          "DG-5F's rated torque (thumb, index, middle, ring, little)")
-    if float(data.get("flex_force", 1.0)) > dg5f.STALL_TORQUE:
-        raise ConfigError(f"{path}: flex_force above the DG-5F's stall torque ({dg5f.STALL_TORQUE} N m)")
+    _check_servo_settings(path, data, "")
     for key in ("pad_torsion", "pad_rolling"):
         length = data.get(key, 0.0)
         if not (isinstance(length, (int, float)) and 0.0 <= length <= 0.05):
@@ -108,9 +117,10 @@ def load_grasp(name: str = "five_finger") -> GraspSpec:
     if back is not None and not (isinstance(back, (int, float)) and BACK_TIMECONST_RANGE[0] <= back <= BACK_TIMECONST_RANGE[1]):
         raise ConfigError(f"{path}: back_timeconst is a contact time constant in seconds, within "
                           f"[{BACK_TIMECONST_RANGE[0]}, {BACK_TIMECONST_RANGE[1]}], or null")
-    kp = data.get("flex_kp", 5.0)
-    if isinstance(kp, list) and len(kp) != 5:
-        raise ConfigError(f"{path}: flex_kp must be one stiffness or five (thumb, index, middle, ring, little)")
+    block = data.pop("finger_stroke", None) or {}
+    if not isinstance(block, dict) or set(block) - set(FINGER_STROKE_KEYS):
+        raise ConfigError(f"{path}: finger_stroke is a table of the finger strokes' own {', '.join(FINGER_STROKE_KEYS)}")
+    _check_servo_settings(path, block, "finger_stroke.")
     unknown = sorted(set(data) - {f.name for f in fields(GraspSpec)})
     if unknown:
         raise ConfigError(f"{path}: unknown keys {unknown} (a grip file's keys are GraspSpec's fields)")
@@ -118,12 +128,38 @@ def load_grasp(name: str = "five_finger") -> GraspSpec:
         return GraspSpec(squeeze=squeeze, hand_qpos=np.array([float(q[n]) for n in dg5f.JOINT_NAMES]),
                          fulcrum_in_palm=np.asarray(data.pop("fulcrum_in_palm"), float),
                          axis_in_palm=np.asarray(data.pop("axis_in_palm"), float), name=path.stem,
-                         **{k: (tuple(float(x) for x in v) if isinstance(v, list) else None if v is None else float(v))
-                            for k, v in data.items()})
+                         finger_stroke=tuple((k, _grip_value(v)) for k, v in block.items()),
+                         **{k: _grip_value(v) for k, v in data.items()})
     except (TypeError, ValueError, KeyError) as exc:  # a value of the wrong kind
         raise ConfigError(f"{path}: {exc}") from None
 
 
+def _grip_value(v):
+    return tuple(float(x) for x in v) if isinstance(v, list) else None if v is None else float(v)
+
+
+def _check_servo_settings(path: Path, data: dict, where: str) -> None:
+    """A grip file's squeeze and servo settings (``where`` names the block they are in)."""
+    from dexdrummer.config import ConfigError
+
+    torque = data.get("squeeze_torque")
+    if torque is not None and not (isinstance(torque, list) and len(torque) == 5
+                                   and all(isinstance(t, (int, float)) and 0.0 < t <= MAX_SQUEEZE_TORQUE for t in torque)):
+        raise ConfigError(f"{path}: {where}squeeze_torque must be five torques in (0, {MAX_SQUEEZE_TORQUE}] N m, the "
+                          "DG-5F's rated torque (thumb, index, middle, ring, little)")
+    force = data.get("flex_force", 1.0)
+    if not (isinstance(force, (int, float)) and 0.0 < force <= dg5f.STALL_TORQUE):
+        raise ConfigError(f"{path}: {where}flex_force is a torque limit in (0, {dg5f.STALL_TORQUE}] N m (the DG-5F's stall torque)")
+    kp = data.get("flex_kp", 5.0)
+    if not (isinstance(kp, (int, float)) and kp > 0 or isinstance(kp, list) and len(kp) == 5
+            and all(isinstance(k, (int, float)) and k > 0 for k in kp)):
+        raise ConfigError(f"{path}: {where}flex_kp must be one positive stiffness or five (thumb, index, middle, ring, little)")
+    kv = data.get("flex_kv", 0.01)
+    if not (isinstance(kv, (int, float)) and kv >= 0):
+        raise ConfigError(f"{path}: {where}flex_kv is the servos' damping over stiffness in seconds, at least 0")
+
+
+FINGER_STROKE_KEYS = ("squeeze_torque", "flex_kp", "flex_kv", "flex_force")
 BACK_TIMECONST_RANGE = (0.002, 0.05)  # s: MuJoCo's floor at a 1 ms step; beyond 50 ms a finger sinks in
 MAX_SQUEEZE_TORQUE = dg5f.RATED_TORQUE  # a held squeeze within the joints' rated torque
 FLEX_MASK = np.array([j.kind == "flex" for f in sorted(dg5f.FINGERS) for j in dg5f.FINGERS[f]])

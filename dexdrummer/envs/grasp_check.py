@@ -51,7 +51,7 @@ def check_grasp(cfg: TaskConfig, duration_s: float = 20.0, rate_hz: float = 2.0,
                 press: float = DEFAULT_PRESS, seed: int = 0, record=None) -> GraspReport:
     """Runs the strike script and measures the grasp (see the module docstring)."""
     # The song only sets the episode's length here: stretch it to cover the strikes.
-    cfg = replace(cfg, terminate_on_drop=False, lead_in_s=0.0, tail_s=0.0)
+    cfg = replace(cfg, stroke="arm", terminate_on_drop=False, lead_in_s=0.0, tail_s=0.0)
     cfg = replace(cfg, tail_s=max(duration_s + 0.1 - _song_length(cfg), 0.0))
     env = make_composer_env(cfg, seed=seed)
     env.reset()
@@ -132,7 +132,8 @@ def check_finger_strokes(cfg: TaskConfig, rates_hz=(2.0, 4.0), duration_s: float
     """Finger strokes with the arm still: hand ``hand``'s arm holds the stick's settled tip ``lift``
     above the piece nearest its start; its fingers strike at each rate for ``duration_s``
     (``planning.finger_stroke``, added to the settled finger targets). Needs the reactive grasp
-    (the fixed grasp has no finger actions). Any other hand holds its starting pose."""
+    (the fixed grasp has no finger actions). Any other hand holds its starting pose. The hands
+    hold the grip with its finger strokes' servo settings (``GraspSpec.for_stroke``)."""
     from dexdrummer.envs.models.dg5f import FINGER_NAMES
     from dexdrummer.planning.finger_stroke import FingerStrokeParams, finger_offsets, finger_profiles, periodic_profile
 
@@ -141,7 +142,7 @@ def check_finger_strokes(cfg: TaskConfig, rates_hz=(2.0, 4.0), duration_s: float
     stroke = stroke or FingerStrokeParams()
     lift = stroke.lift if lift is None else lift  # the settled grasp's tip above the head
     reports = []
-    run = replace(cfg, terminate_on_drop=False, lead_in_s=0.0, tail_s=0.0)
+    run = replace(cfg, stroke="fingers", terminate_on_drop=False, lead_in_s=0.0, tail_s=0.0)
     run = replace(run, tail_s=max(duration_s + RAMP_S + 0.1 - _song_length(run), 0.0))
     # One stage for every rate: each starts from the same settled state after a reset.
     env = make_composer_env(run, seed=seed)

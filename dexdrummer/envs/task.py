@@ -111,7 +111,7 @@ class SongTask(composer.Task):
         self._target_p = self.score.piece_indices
         self._onehot_at = self._chord_one_hots()
         self.n_steps = int(np.ceil(self.episode_s / cfg.control_timestep))
-        self.grasp_spec = grasp_lib.load_grasp(cfg.grasp)
+        self.grasp_spec = grasp_lib.load_grasp(cfg.grasp).for_stroke(cfg.stroke)
 
         ys = [-cfg.arm_spacing / 2, cfg.arm_spacing / 2][: self.n_hands]
         self._arena = DrumStage(pedestal_height=cfg.pedestal_height, arm_y=ys)

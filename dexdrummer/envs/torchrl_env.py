@@ -285,6 +285,7 @@ def task_config_from(cfg) -> TaskConfig:
             task[key] = coerce(value, hints[key], short)  # a wrong value names what the user typed
     if cfg.get("planner") is not None:
         task["primitives"] = OmegaConf.to_container(cfg.planner.primitives, resolve=True)
+        task["stroke"] = cfg.planner.get("stroke", "arm")
         if cfg.planner.get("hands") is not None:
             task["hands"] = OmegaConf.to_container(cfg.planner.hands, resolve=True)
     return TaskConfig.from_dict(task)

@@ -147,7 +147,9 @@ def test_the_back_fingers_contacts_yield_as_the_grip_file_asks_and_keep_the_stic
 
 
 @pytest.mark.parametrize("entry", ["back_timeconst: 0.5", "back_timeconst: 0.0001", "back_timeconst: soft",
-                                   "pad_torsion: null", "flex_kv: stiff", "no_such_key: 1"])
+                                   "pad_torsion: null", "flex_kv: stiff", "no_such_key: 1",
+                                   "finger_stroke: {hand_qpos: 1}", "finger_stroke: {flex_kp: [1, 2]}",
+                                   "finger_stroke: {squeeze_torque: [0.3, 0.3, 0.3, 0.9, 0.1]}", "finger_stroke: soft"])
 def test_a_grip_file_value_of_the_wrong_kind_is_a_config_error(tmp_path, entry):
     from dexdrummer.config import ConfigError
     from dexdrummer.envs.grasp import CONF_DIR, load_grasp
@@ -159,6 +161,29 @@ def test_a_grip_file_value_of_the_wrong_kind_is_a_config_error(tmp_path, entry):
     with pytest.raises(ConfigError, match="bad.yaml") as err:  # one line naming the file and what is wrong
         load_grasp(str(bad))
     assert "\n" not in str(err.value) and (key in str(err.value) or "stiff" in str(err.value))
+
+
+def test_finger_strokes_hold_the_grip_with_its_finger_stroke_servo_settings(unimanual_cfg, tmp_path):
+    """A grip file's finger_stroke block sets the servos for finger strokes only, on both hands;
+    the joints and stick pose the fingers settle on are the grip's either way."""
+    from dexdrummer.envs.composer_env import make_composer_env
+    from dexdrummer.envs.grasp import CONF_DIR, FINGER_OF_JOINT, FLEX_MASK, load_grasp
+
+    grip = tmp_path / "grip.yaml"
+    grip.write_text((CONF_DIR / "five_finger.yaml").read_text()
+                    + "finger_stroke:\n  flex_kp: [20, 20, 40, 3, 40]\n  squeeze_torque: [0.3, 0.3, 0.2, 0.35, 0.15]\n")
+    spec = load_grasp(str(grip))
+    assert spec.for_stroke("arm") is spec and spec.flex_kp == (20, 20, 40, 40, 40)
+    for side in (spec, spec.mirrored()):
+        held = side.for_stroke("fingers")
+        assert held.flex_kp == (20, 20, 40, 3, 40) and held.squeeze_torque[3] == 0.35 and held.flex_kv == spec.flex_kv
+        assert np.array_equal(held.hand_qpos, spec.hand_qpos) and np.array_equal(held.axis_in_palm, side.axis_in_palm)
+    ring = np.flatnonzero(FLEX_MASK & (FINGER_OF_JOINT == 4))
+    for stroke, kp in (("arm", 40.0), ("fingers", 3.0)):
+        env = make_composer_env(replace(unimanual_cfg, grasp=str(grip), stroke=stroke), seed=0)
+        env.reset()
+        act = env.physics.bind(env.task.hands[0].actuators).element_id[ring]
+        assert np.allclose(env.physics.model.actuator_gainprm[act, 0], kp)
 
 
 def test_back_fingers_that_yield_and_follow_stay_on_the_shaft_through_finger_strokes(unimanual_cfg):
