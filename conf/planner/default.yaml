@@ -53,3 +53,7 @@ fingers:                # finger strokes (dexdrummer/planning/finger_stroke.py):
                         # 0.61 / 0.59 at 0.025 / 0.03 (hits late); at 0, 4 Hz strokes hit twice in 43
                         # of 80 cycles (grasp-check mode=fingers), at 0.01 in none
   lift: 0.025           # with stroke=fingers, the settled grasp's tip this far (m) above the piece
+  fast: {}              # the stroke for strikes fast_interval_s apart or closer (strike, top, lead_s,
+                        # finger_lead_s; what it leaves out is the above), blended into the above up to
+  fast_interval_s: 0.25 # slow_interval_s; {}: one stroke at every tempo
+  slow_interval_s: 0.5

@@ -135,7 +135,7 @@ def check_finger_strokes(cfg: TaskConfig, rates_hz=(2.0, 4.0), duration_s: float
     (the fixed grasp has no finger actions). Any other hand holds its starting pose. The hands
     hold the grip with its finger strokes' servo settings (``GraspSpec.for_stroke``)."""
     from dexdrummer.envs.models.dg5f import FINGER_NAMES
-    from dexdrummer.planning.finger_stroke import FingerStrokeParams, finger_offsets, finger_profiles, periodic_profile
+    from dexdrummer.planning.finger_stroke import FingerStrokeParams, periodic_profile, stroke_offsets
 
     if cfg.grasp_mode != "reactive":
         raise ValueError("finger strokes need task.grasp_mode=reactive (the fixed grasp has no finger actions)")
@@ -170,8 +170,7 @@ def check_finger_strokes(cfg: TaskConfig, rates_hz=(2.0, 4.0), duration_s: float
                 # The stroke starts at the top: a quarter period before the first strike.
                 t = (k - n_ramp + 1) * run.control_timestep + 0.5 / rate
                 fingers = task.settled.hand_targets.copy()
-                press = finger_profiles(lambda tt: periodic_profile(tt, rate), np.array([t]), stroke)
-                fingers[hand] += finger_offsets(press, stroke)[0]
+                fingers[hand] += stroke_offsets(lambda tt: periodic_profile(tt, rate), np.array([t]), stroke, 1.0 / rate)[0]
                 action[:, 7:] = task.normalise_hand(fingers)
             env.step(action.reshape(-1))
             if record is not None:

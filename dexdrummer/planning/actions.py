@@ -112,7 +112,7 @@ def finger_nominal(task, physics, params) -> Nominal:
     fingers strike at the hand's hit times (``planning.finger_stroke``) around the settled grasp."""
     from dexdrummer.config import ConfigError
     from dexdrummer.envs.scripted import plan_stroke
-    from dexdrummer.planning.finger_stroke import finger_offsets, finger_profiles, score_profile
+    from dexdrummer.planning.finger_stroke import score_profile, stroke_intervals, stroke_offsets
 
     if task.cfg.grasp_mode != "reactive":
         raise ConfigError("planner.stroke=fingers needs the reactive grasp (grasp=reactive)")
@@ -132,8 +132,9 @@ def finger_nominal(task, physics, params) -> Nominal:
             continue
         top[h] = plan_stroke(task, physics, h, pieces[0], lift=params.lift, press=0.0).q_top
         times = np.array([hit.time_s for hit in mine])
-        hand[:, h] += finger_offsets(finger_profiles(lambda tt: score_profile(tt, times, params.max_stroke_s), t, params),
-                                     params)
+        # The stroke's length read where the fingers are in it: ``lead_s`` ahead.
+        intervals = stroke_intervals(t + params.lead_s, times, params.max_stroke_s)
+        hand[:, h] += stroke_offsets(lambda tt: score_profile(tt, times, params.max_stroke_s), t, params, intervals)
     ramp = max(int(round(0.3 / dt)), 1)  # the lead-in brings the arm over the piece
     a = np.minimum(np.arange(n + 1) / ramp, 1.0)[:, None, None]
     return Nominal(start[None] + a * (top - start)[None], hand)

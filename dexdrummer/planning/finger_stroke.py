@@ -9,14 +9,16 @@ joints or one per joint), at the top the ``top`` offset, in between a blend: a
 finger that turns the stick tip-down flexes for the downstroke, one that turns it
 tip-up for the upstroke. Which finger does which
 depends on where it meets the shaft, so the offsets belong to a grip
-(``conf/planner/default.yaml`` has those of ``conf/grasps/five_finger.yaml``). The offsets are
-added to the grasp's settled finger targets. No composer imports: the stage
-applies them.
+(``conf/planner/default.yaml`` has those of ``conf/grasps/five_finger.yaml``). A stroke may
+also have a ``fast`` form (its own offsets and leads) for strokes ``fast_interval_s`` apart or
+closer, blended into the slow form up to ``slow_interval_s``, as a drummer's strokes change with
+the tempo. The offsets are added to the grasp's settled finger targets. No composer imports: the
+stage applies them.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -39,6 +41,12 @@ class FingerStrokeParams:
     # s, a finger's own lead on top of lead_s (the back fingers moving ahead of the index, say)
     finger_lead_s: dict = field(default_factory=dict)
     lift: float = 0.025  # m: where the arm holds the settled grasp's tip above the piece
+    # The stroke for strikes fast_interval_s apart or closer (strike, top, lead_s, finger_lead_s;
+    # what it leaves out is the slow stroke's); between fast_interval_s and slow_interval_s the
+    # two are blended by the interval. Empty: one stroke at every tempo.
+    fast: dict = field(default_factory=dict)
+    fast_interval_s: float = 0.25
+    slow_interval_s: float = 0.5
 
     def __post_init__(self):
         for side in ("strike", "top"):
@@ -58,6 +66,27 @@ class FingerStrokeParams:
                 raise ValueError(f"finger stroke finger_lead_s.{finger} must be within +-{MAX_FINGER_LEAD_S} s, not {lead}")
         if not self.max_stroke_s > 0:
             raise ValueError(f"finger stroke max_stroke_s must be positive, not {self.max_stroke_s}")
+        unknown = set(dict(self.fast)) - set(FAST_KEYS)
+        if unknown:
+            raise ValueError(f"finger stroke fast: unknown keys {sorted(unknown)} (it has {', '.join(FAST_KEYS)})")
+        if self.fast:
+            try:
+                self.fast_form()  # its offsets and leads checked as the slow stroke's are
+            except ValueError as exc:
+                raise ValueError(str(exc).replace("finger stroke ", "finger stroke fast.", 1)) from None
+            if not 0 < self.fast_interval_s < self.slow_interval_s:
+                raise ValueError("finger stroke fast_interval_s must be positive and below slow_interval_s, not "
+                                 f"{self.fast_interval_s} and {self.slow_interval_s}")
+
+    def fast_form(self) -> "FingerStrokeParams":
+        """The stroke for strikes ``fast_interval_s`` apart (the slow one's where ``fast`` is silent)."""
+        fast = dict(self.fast)
+        return replace(self, fast={}, strike=fast.get("strike", self.strike), top=fast.get("top", self.top),
+                       lead_s=float(fast.get("lead_s", self.lead_s)),
+                       finger_lead_s=fast.get("finger_lead_s", self.finger_lead_s))
+
+
+FAST_KEYS = ("strike", "top", "lead_s", "finger_lead_s")
 
 
 def joint_weights(params: FingerStrokeParams) -> tuple[np.ndarray, np.ndarray]:
@@ -113,6 +142,34 @@ def finger_offsets(profile: np.ndarray, params: FingerStrokeParams) -> np.ndarra
     s = np.asarray(profile, dtype=np.float64)
     s = s[:, FINGER_OF_JOINT] if s.ndim == 2 else s[:, None]
     return s * strike + (1.0 - s) * top
+
+
+def stroke_intervals(t: np.ndarray, hit_times: np.ndarray, max_stroke_s: float) -> np.ndarray:
+    """(len(t),) the stroke length at times ``t``: each gap between strikes (at most
+    ``max_stroke_s``, which the stroke into the first strike and the wait after the last take) at
+    its middle, linear between, so that a stroke's form changes smoothly from one tempo to the
+    next instead of jumping at a strike."""
+    t = np.asarray(t, dtype=np.float64)
+    hits = np.unique(np.asarray(hit_times, dtype=np.float64))
+    if hits.size == 0:
+        return np.full_like(t, max_stroke_s)
+    edges = np.r_[hits[0] - max_stroke_s, hits, hits[-1] + max_stroke_s]
+    gaps = np.minimum(np.diff(edges), max_stroke_s)
+    return np.interp(t, (edges[:-1] + edges[1:]) / 2.0, gaps)
+
+
+def stroke_offsets(profile, t: np.ndarray, params: FingerStrokeParams, interval) -> np.ndarray:
+    """(len(t), 20) the finger target offsets at times ``t``: ``profile`` (times -> press) through
+    each finger's lead (``finger_profiles``, ``finger_offsets``), the slow and fast forms blended
+    by ``interval`` (s: the stroke's length at each time, or one for all)."""
+    slow = finger_offsets(finger_profiles(profile, t, params), params)
+    if not params.fast:
+        return slow
+    fast_form = params.fast_form()
+    fast = finger_offsets(finger_profiles(profile, t, fast_form), fast_form)
+    span = params.slow_interval_s - params.fast_interval_s
+    w = np.clip((params.slow_interval_s - np.broadcast_to(np.asarray(interval, float), np.shape(t))) / span, 0.0, 1.0)
+    return slow + w[:, None] * (fast - slow)
 
 
 def params_from_config(node) -> FingerStrokeParams:

@@ -5,7 +5,7 @@ import pytest
 
 from dexdrummer.envs.models.dg5f import FINGER_NAMES, FINGERS, JOINT_NAMES
 from dexdrummer.planning.finger_stroke import (FLEXION, FingerStrokeParams, finger_offsets, finger_profiles,
-                                               periodic_profile, score_profile)
+                                               periodic_profile, score_profile, stroke_intervals, stroke_offsets)
 
 
 def test_the_flexion_table_is_the_hand_s():
@@ -73,7 +73,40 @@ def test_a_finger_with_its_own_lead_presses_that_much_ahead_of_the_others():
                        finger_offsets(shared, same))
 
 
+def test_the_stroke_length_changes_smoothly_from_one_tempo_to_the_next():
+    hits = np.array([1.0, 1.5, 1.75, 2.0, 4.0])
+    mids = np.array([0.75, 1.25, 1.625, 1.875, 3.0, 4.25])
+    assert np.allclose(stroke_intervals(mids, hits, 0.5), [0.5, 0.5, 0.25, 0.25, 0.5, 0.5])
+    # No jump at a strike, wherever the sample falls against it: a form never flips on rounding.
+    for hit in hits:
+        near = stroke_intervals(np.array([hit - 1e-9, hit, hit + 1e-9]), hits, 0.5)
+        assert np.ptp(near) < 1e-6
+    assert np.allclose(stroke_intervals(np.array([0.0, 9.0]), np.array([]), 0.5), 0.5)
+
+
+def test_fast_strokes_take_the_fast_form_and_slow_ones_the_slow_form():
+    rate, t = 4.0, np.linspace(0.0, 1.0, 41)
+    press = lambda tt: periodic_profile(tt, rate)  # noqa: E731
+    slow = FingerStrokeParams(strike={"middle": 0.1}, top={"ring": -0.2}, lead_s=0.01)
+    both = FingerStrokeParams(strike={"middle": 0.1}, top={"ring": -0.2}, lead_s=0.01,
+                              fast={"strike": {"middle": 0.2}, "lead_s": 0.02})
+    fast = FingerStrokeParams(strike={"middle": 0.2}, top={"ring": -0.2}, lead_s=0.02)
+    assert both.fast_form() == fast
+    assert np.allclose(stroke_offsets(press, t, both, 0.5), stroke_offsets(press, t, slow, 0.5))
+    assert np.allclose(stroke_offsets(press, t, both, 0.2), stroke_offsets(press, t, fast, 0.2))
+    mid = stroke_offsets(press, t, both, 0.375)  # half-way between 0.25 and 0.5
+    assert np.allclose(mid, (stroke_offsets(press, t, slow, 1) + stroke_offsets(press, t, fast, 1)) / 2)
+    # With no fast form every tempo plays the one stroke, as before.
+    assert np.allclose(stroke_offsets(press, t, slow, 0.1), finger_offsets(finger_profiles(press, t, slow), slow))
+
+
 def test_impossible_stroke_parameters_are_refused():
+    with pytest.raises(ValueError, match="fast: unknown keys"):
+        FingerStrokeParams(fast={"lift": 0.1})
+    with pytest.raises(ValueError, match="fast.strike.ring"):
+        FingerStrokeParams(fast={"strike": {"ring": 2.0}})
+    with pytest.raises(ValueError, match="fast_interval_s"):
+        FingerStrokeParams(fast={"lead_s": 0.02}, fast_interval_s=0.5, slow_interval_s=0.25)
     with pytest.raises(ValueError, match="finger_lead_s"):
         FingerStrokeParams(finger_lead_s={"wrist": 0.01})
     with pytest.raises(ValueError, match="finger_lead_s.ring"):
