@@ -37,7 +37,7 @@ class FingerStrokeParams:
     strike: dict = field(default_factory=lambda: {"middle": 0.12})  # rad per finger at a strike
     top: dict = field(default_factory=lambda: {"index": 0.05, "middle": -0.05, "ring": -0.2})  # at the top
     max_stroke_s: float = 0.5  # in longer gaps the stick waits at the top
-    lead_s: float = 0.01  # the press leads the strike by this much
+    lead_s: float = 0.01  # the press leads the strike by this much (negative: follows it)
     # s, a finger's own lead on top of lead_s (the back fingers moving ahead of the index, say)
     finger_lead_s: dict = field(default_factory=dict)
     lift: float = 0.025  # m: where the arm holds the settled grasp's tip above the piece

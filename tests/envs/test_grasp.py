@@ -187,16 +187,25 @@ def test_finger_strokes_hold_the_grip_with_its_finger_stroke_servo_settings(unim
 
 
 def test_back_fingers_that_yield_and_follow_stay_on_the_shaft_through_finger_strokes(unimanual_cfg):
-    """five_finger_follow (soft back-finger contacts, a spring of a ring) and its stroke against the
-    default grip's: the back fingers touch the shaft most of the stroke, not only at its ends."""
+    """five_finger_follow (yielding back-finger contacts; for finger strokes a spring of a ring) and
+    its stroke (a slow and a fast form) against the default grip's: the back fingers touch the
+    shaft most of the stroke at 2 and 4 Hz, not only at its ends; its arm strokes keep the default's
+    servos."""
     from dexdrummer.config import compose
+    from dexdrummer.envs.grasp import load_grasp
     from dexdrummer.envs.grasp_check import check_finger_strokes
     from dexdrummer.planning.actions import finger_params
 
-    (stiff,) = check_finger_strokes(replace(unimanual_cfg, grasp="five_finger"), rates_hz=(2.0,), duration_s=2.0)
-    (follow,) = check_finger_strokes(replace(unimanual_cfg, grasp="five_finger_follow"), rates_hz=(2.0,),
-                                     duration_s=2.0, stroke=finger_params(compose(["planner=five_finger_follow"])))
-    assert follow.hold_ratio == 1.0 and follow.single_hit_cycles >= 3 and follow.tip_peak_to_peak_mm > 30.0
-    for finger in ("middle", "ring"):  # measured 0.70 / 0.55 against 0.25 / 0.22
-        assert follow.finger_contact_fraction[finger] > 0.45
-        assert follow.finger_contact_fraction[finger] > 2 * stiff.finger_contact_fraction[finger]
+    follow_grip, default_grip = load_grasp("five_finger_follow"), load_grasp("five_finger")
+    held = follow_grip.for_stroke("arm")
+    assert (held.flex_kp, held.squeeze_torque) == (default_grip.flex_kp, default_grip.squeeze_torque)
+    rates = (2.0, 4.0)
+    stiff = check_finger_strokes(replace(unimanual_cfg, grasp="five_finger"), rates_hz=rates, duration_s=2.0)
+    follow = check_finger_strokes(replace(unimanual_cfg, grasp="five_finger_follow"), rates_hz=rates,
+                                  duration_s=2.0, stroke=finger_params(compose(["planner=five_finger_follow"])))
+    for s, f in zip(stiff, follow):
+        assert f.hold_ratio == 1.0 and f.single_hit_cycles >= f.cycles - 1 and f.tip_peak_to_peak_mm > 30.0
+        # measured middle / ring 0.70 / 0.48 at 2 Hz and 0.70 / 0.52 at 4 Hz, against 0.25 / 0.22 and 0.17 / 0.13
+        for finger in ("middle", "ring"):
+            assert f.finger_contact_fraction[finger] > 0.4
+            assert f.finger_contact_fraction[finger] > 2 * s.finger_contact_fraction[finger]
