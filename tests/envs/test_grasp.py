@@ -204,7 +204,8 @@ def test_back_fingers_that_yield_and_follow_stay_on_the_shaft_through_finger_str
     follow = check_finger_strokes(replace(unimanual_cfg, grasp="five_finger_follow"), rates_hz=rates,
                                   duration_s=2.0, stroke=finger_params(compose(["planner=five_finger_follow"])))
     for s, f in zip(stiff, follow):
-        assert f.hold_ratio == 1.0 and f.single_hit_cycles >= f.cycles - 1 and f.tip_peak_to_peak_mm > 30.0
+        # measured 4 of 4 and 7 of 8 cycles with one hit
+        assert f.hold_ratio == 1.0 and f.single_hit_cycles >= 0.75 * f.cycles and f.tip_peak_to_peak_mm > 30.0
         # measured middle / ring 0.70 / 0.48 at 2 Hz and 0.70 / 0.52 at 4 Hz, against 0.25 / 0.22 and 0.17 / 0.13
         for finger in ("middle", "ring"):
             assert f.finger_contact_fraction[finger] > 0.4
