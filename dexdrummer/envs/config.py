@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 from typing import Any, Mapping
 
 from dexdrummer.config import ConfigError, typed
+from dexdrummer.planning.actions import STROKES
 from dexdrummer.planning.hands import HandCosts
 from dexdrummer.planning.primitives import PrimitiveParams
 
@@ -66,8 +67,8 @@ class TaskConfig:
             problems.append(f"n_hands must be 1 or 2, not {self.n_hands}")
         if self.grasp_mode not in ("reactive", "fixed"):
             problems.append(f"grasp_mode must be 'reactive' or 'fixed', not {self.grasp_mode!r}")
-        if self.stroke not in ("arm", "fingers"):
-            problems.append(f"planner.stroke must be 'arm' or 'fingers', not {self.stroke!r}")
+        if self.stroke not in STROKES:
+            problems.append(f"planner.stroke must be one of {STROKES}, not {self.stroke!r}")
         if self.lookahead < 1:
             problems.append(f"lookahead must be >= 1, not {self.lookahead}")
         if not self.tempo_factor > 0:

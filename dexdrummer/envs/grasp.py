@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from dexdrummer.envs.models import dg5f
+from dexdrummer.planning.actions import STROKES
 
 CONF_DIR = Path(__file__).resolve().parents[2] / "conf" / "grasps"  # not "grasp": that is the root shortcut grasp=reactive/fixed
 
@@ -76,8 +77,8 @@ class GraspSpec:
 
     def for_stroke(self, stroke: str) -> "GraspSpec":
         """The grasp as the hand holds it for ``stroke`` ("arm" or "fingers")."""
-        if stroke not in ("arm", "fingers"):
-            raise ValueError(f"stroke must be 'arm' or 'fingers', not {stroke!r}")
+        if stroke not in STROKES:
+            raise ValueError(f"stroke must be one of {STROKES}, not {stroke!r}")
         if stroke == "fingers" and self.finger_stroke:
             return replace(self, finger_stroke=(), **dict(self.finger_stroke))
         return self

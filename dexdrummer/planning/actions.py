@@ -11,6 +11,9 @@ from typing import Any
 
 import numpy as np
 
+# planner.stroke: the arm strokes with the grasp held, or finger strokes with the arm still.
+STROKES = ("arm", "fingers")
+
 
 def _pose(pos, mat) -> np.ndarray:
     T = np.eye(4)
@@ -169,8 +172,8 @@ def planner_settings(cfg) -> PlannerSettings:
 
     planner = cfg.get("planner")
     stroke = planner.get("stroke", "arm") if planner is not None else "arm"
-    if stroke not in ("arm", "fingers"):
-        raise ConfigError(f"planner.stroke must be 'arm' or 'fingers', not {stroke!r}")
+    if stroke not in STROKES:
+        raise ConfigError(f"planner.stroke must be one of {STROKES}, not {stroke!r}")
     return PlannerSettings(arm_costs(cfg), finger_params(cfg) if stroke == "fingers" else None)
 
 
