@@ -9,14 +9,13 @@ from dexdrummer.cli import main
 
 @pytest.mark.slow
 def test_finger_strokes_play_the_exercise_with_a_still_arm(tmp_path):
-    common = ["task=unimanual_exercise", "song=exercise_240", "task.grasp=five_finger", "video=false",
-              "progress=false"]
+    common = ["task=unimanual_exercise", "song=exercise_240", "video=false", "progress=false"]
     assert main(["play", *common, "planner.stroke=fingers", f"out={tmp_path / 'fingers'}"]) == 0
     assert main(["play", *common, f"out={tmp_path / 'arm'}"]) == 0
     fingers = json.loads((tmp_path / "fingers" / "metrics.json").read_text())
     arm = json.loads((tmp_path / "arm" / "metrics.json").read_text())
     assert fingers["n_reference"] == 20 and fingers["f1"] >= 0.9 and fingers["stick_hold_ratio"] == 1.0
-    # The arm only holds its pose against the fingers' strokes: 0.11 of the arm-driven energy, measured
+    # The arm only holds its pose against the fingers' strokes: 0.10 of the arm-driven energy, measured
     # (issue 13 asks for a quarter at most).
     assert fingers["arm_energy"] <= 0.25 * arm["arm_energy"]
 

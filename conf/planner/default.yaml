@@ -38,22 +38,33 @@ arm:
   acceptable_tolerance: 1.0e-4  # ... and the looser one it may stop at after three iterations within it
 fingers:                # finger strokes (dexdrummer/planning/finger_stroke.py): the arm still, the stick
                         # seesawing about the thumb-index pinch
-  # rad added to each finger's flexion joints at a strike (the downstroke) and at the top (the
-  # upstroke), for conf/grasps/five_finger.yaml: its middle finger presses the butt side toward
-  # the palm for the downstroke; for the upstroke the index (under the shaft, tip side of the
-  # thumb) lifts, the middle lets go and the ring (on the shaft's side) opens. Measured with the arm
-  # still (`grasp-check mode=fingers task.grasp=five_finger`, 20 s): see the README's grip section.
+  # rad added to each finger's flexion joints (one offset, or one per joint, proximal first) at a
+  # strike (the downstroke) and at the top (the upstroke), for the default grip as it holds finger
+  # strokes (conf/grasps/five_finger.yaml and its finger_stroke settings): its middle and ring both
+  # press the butt toward the palm, tip down, against the pinch (which turns the stick tip up when
+  # they let go). The middle (43.6
+  # N m/rad) drives the downstroke and eases off for the upstroke, the ring (a 2.08 N m/rad spring)
+  # follows the shaft both ways and opens for the upstroke, the index lifts at the top. Found by
+  # (1+4)-ES runs on both tasks (DEVELOPERS.md, "Servos for the stroke, a stroke for the tempo");
+  # measured with the arm still (`grasp-check mode=fingers`, 20 s): see the README's grip section.
   # Other grips need their own (the signs depend on where each finger meets the shaft).
-  strike: {thumb: 0.0, index: 0.0, middle: 0.12, ring: 0.0, little: 0.0}
-  top: {thumb: 0.0, index: 0.05, middle: -0.05, ring: -0.2, little: 0.0}
+  strike: {thumb: 0.0, index: [0.076, -0.082, 0.067], middle: [0.087, 0.131, 0.172], ring: [0.16, 0.084, 0.016], little: 0.0}
+  top: {thumb: 0.0, index: [0.049, -0.044, 0.109], middle: [-0.02, 0.004, 0.028], ring: [-0.234, -0.199, -0.142], little: 0.0}
   max_stroke_s: 0.5     # in longer gaps the stick waits at the top
-  lead_s: 0.01          # the press leads the strike by this much, so the fingers are easing off at the
-                        # impact. On pads without rolling friction (five_finger.yaml) the stick answers
-                        # sooner: exercise_240 played 1.0, 0.95, 0.95, 0.95 at 0, 0.01, 0.015, 0.02 and
-                        # 0.61 / 0.59 at 0.025 / 0.03 (hits late); at 0, 4 Hz strokes hit twice in 43
-                        # of 80 cycles (grasp-check mode=fingers), at 0.01 in none
-  lift: 0.025           # with stroke=fingers, the settled grasp's tip this far (m) above the piece
-  fast: {}              # the stroke for strikes fast_interval_s apart or closer (strike, top, lead_s,
+  lead_s: -0.022        # the press leads the strike by this much; negative: it follows the note. The
+                        # yielding ring lets the tip reach the head before the fingers' full press, as
+                        # an arm stroke's bead meets the head before its planned bottom: with the
+                        # search's own leads (49 ms earlier) `play song=exercise_240` hit 49 ms early
+                        # (F1 0.65), 3 ms off with these (F1 1.0)
+  finger_lead_s: {middle: 0.003, ring: 0.016}  # s, a finger's own lead on top of lead_s
+  lift: 0.023           # with stroke=fingers, the settled grasp's tip this far (m) above the piece
+  fast:                 # the stroke for strikes fast_interval_s apart or closer (strike, top, lead_s,
                         # finger_lead_s; what it leaves out is the above), blended into the above up to
-  fast_interval_s: 0.25 # slow_interval_s; {}: one stroke at every tempo
+                        # slow_interval_s; {} or null: one stroke at every tempo. This one was searched at
+                        # 4 Hz, the one above at 2 Hz, each on both tasks over 10 s
+    strike: {thumb: 0.0, index: [0.109, -0.171, 0.057], middle: [0.021, 0.122, 0.236], ring: [0.16, 0.181, -0.08], little: 0.0}
+    top: {thumb: 0.0, index: [0.046, -0.11, 0.137], middle: [-0.047, 0.022, 0.09], ring: [-0.068, -0.342, -0.119], little: 0.0}
+    lead_s: -0.019
+    finger_lead_s: {middle: -0.010, ring: 0.000}
+  fast_interval_s: 0.25
   slow_interval_s: 0.5

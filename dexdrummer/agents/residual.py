@@ -62,8 +62,12 @@ class ResidualAction(Transform):
         self.register_buffer("_arm_gain", torch.as_tensor(2 * scale / (hi - lo), dtype=torch.float32))
         if self.reactive:
             hlo, hhi = hand_range[..., 0], hand_range[..., 1]
-            self.register_buffer("_hand_base", torch.as_tensor(2 * (hand_targets - hlo) / (hhi - hlo) - 1,
-                                                               dtype=torch.float32))
+            # Within the stage's [-1, 1], where the stage clips it anyway: a finger stroke's target
+            # past a servo's range (the ring's squeeze against its joint limits) would otherwise
+            # swallow a residual that pulls it back. (The arm's nominal, which the servo lead takes
+            # a little past the range on fast moves, stays as the shipped policies learned on it.)
+            hand_base = np.clip(2 * (hand_targets - hlo) / (hhi - hlo) - 1, -1.0, 1.0)
+            self.register_buffer("_hand_base", torch.as_tensor(hand_base, dtype=torch.float32))
             self.register_buffer("_hand_gain", torch.as_tensor(2 * hand_scale / (hhi - hlo), dtype=torch.float32))
         self.per_hand = 7 + (20 if self.reactive else 0)
         n = base.shape[0]

@@ -56,11 +56,14 @@ class GraspSpec:
     # s: the time constant of the middle, ring and little fingers' contacts with the stick
     # (``contact.soften_contacts``); None keeps the grip's stiffest (``contact.grip_solref``).
     back_timeconst: float | None = None
-    # The squeeze and servo gains the fingers take for finger strokes (the grip file's
-    # ``finger_stroke`` block: (key, value) pairs of ``FINGER_STROKE_KEYS``), where they differ from
-    # the arm strokes'. The DG-5F's driver sets gains at run time, as a drummer holds the butt
-    # firmly for arm strokes and lets the back fingers follow the stick for finger strokes; the
-    # grip's joints, stick pose and contacts are the hand's and do not change.
+    # The squeeze, servo gains and back-finger contacts the hand takes for finger strokes (the grip
+    # file's ``finger_stroke`` block: (key, value) pairs of ``FINGER_STROKE_KEYS``), where they
+    # differ from the arm strokes'. The DG-5F's driver sets gains at run time, as a drummer holds
+    # the butt firmly for arm strokes and lets the back fingers follow the stick for finger strokes.
+    # A rubber pad is stiffer pressed hard than touched lightly, and MuJoCo's contacts are linear,
+    # so each stroke takes the stiffness of its load: the back fingers' yielding contacts where they
+    # ride the shaft (on the firm arm-stroke grip they let the stick bounce: double hits). The
+    # grip's joints and stick pose do not change.
     finger_stroke: tuple = ()
     close_s: float = 0.6
     settle_max_s: float = 1.5
@@ -114,10 +117,6 @@ def load_grasp(name: str = "five_finger") -> GraspSpec:
         length = data.get(key, 0.0)
         if not (isinstance(length, (int, float)) and 0.0 <= length <= 0.05):
             raise ConfigError(f"{path}: {key} is a length in metres, within [0, 0.05]")
-    back = data.get("back_timeconst")
-    if back is not None and not (isinstance(back, (int, float)) and BACK_TIMECONST_RANGE[0] <= back <= BACK_TIMECONST_RANGE[1]):
-        raise ConfigError(f"{path}: back_timeconst is a contact time constant in seconds, within "
-                          f"[{BACK_TIMECONST_RANGE[0]}, {BACK_TIMECONST_RANGE[1]}], or null")
     block = data.pop("finger_stroke", None) or {}
     if not isinstance(block, dict) or set(block) - set(FINGER_STROKE_KEYS):
         raise ConfigError(f"{path}: finger_stroke is a table of the finger strokes' own {', '.join(FINGER_STROKE_KEYS)}")
@@ -140,7 +139,8 @@ def _grip_value(v):
 
 
 def _check_servo_settings(path: Path, data: dict, where: str) -> None:
-    """A grip file's squeeze and servo settings (``where`` names the block they are in)."""
+    """A grip file's squeeze, servo and back-finger contact settings (``where`` names the block
+    they are in)."""
     from dexdrummer.config import ConfigError
 
     torque = data.get("squeeze_torque")
@@ -158,9 +158,13 @@ def _check_servo_settings(path: Path, data: dict, where: str) -> None:
     kv = data.get("flex_kv", 0.01)
     if not (isinstance(kv, (int, float)) and kv >= 0):
         raise ConfigError(f"{path}: {where}flex_kv is the servos' damping over stiffness in seconds, at least 0")
+    back = data.get("back_timeconst")
+    if back is not None and not (isinstance(back, (int, float)) and BACK_TIMECONST_RANGE[0] <= back <= BACK_TIMECONST_RANGE[1]):
+        raise ConfigError(f"{path}: {where}back_timeconst is a contact time constant in seconds, within "
+                          f"[{BACK_TIMECONST_RANGE[0]}, {BACK_TIMECONST_RANGE[1]}], or null")
 
 
-FINGER_STROKE_KEYS = ("squeeze_torque", "flex_kp", "flex_kv", "flex_force")
+FINGER_STROKE_KEYS = ("squeeze_torque", "flex_kp", "flex_kv", "flex_force", "back_timeconst")
 BACK_TIMECONST_RANGE = (0.002, 0.05)  # s: MuJoCo's floor at a 1 ms step; beyond 50 ms a finger sinks in
 MAX_SQUEEZE_TORQUE = dg5f.RATED_TORQUE  # a held squeeze within the joints' rated torque
 FLEX_MASK = np.array([j.kind == "flex" for f in sorted(dg5f.FINGERS) for j in dg5f.FINGERS[f]])

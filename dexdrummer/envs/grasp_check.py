@@ -130,16 +130,21 @@ def check_finger_strokes(cfg: TaskConfig, rates_hz=(2.0, 4.0), duration_s: float
                          lift: float | None = None, stroke=None, hand: int = 0,
                          seed: int = 0, record=None) -> list[FingerStrokeReport]:
     """Finger strokes with the arm still: hand ``hand``'s arm holds the stick's settled tip ``lift``
-    above the piece nearest its start; its fingers strike at each rate for ``duration_s``
-    (``planning.finger_stroke``, added to the settled finger targets). Needs the reactive grasp
-    (the fixed grasp has no finger actions). Any other hand holds its starting pose. The hands
-    hold the grip with its finger strokes' servo settings (``GraspSpec.for_stroke``)."""
+    above the piece nearest its start; its fingers strike at each rate for ``duration_s`` with
+    ``stroke`` (``planning.finger_stroke``; None: the default planner's), added to the settled
+    finger targets. Needs the reactive grasp (the fixed grasp has no finger actions). Any other
+    hand holds its starting pose. The hands hold the grip with its finger strokes' settings
+    (``GraspSpec.for_stroke``)."""
     from dexdrummer.envs.models.dg5f import FINGER_NAMES
-    from dexdrummer.planning.finger_stroke import FingerStrokeParams, periodic_profile, stroke_offsets
+    from dexdrummer.planning.finger_stroke import periodic_profile, stroke_offsets
 
     if cfg.grasp_mode != "reactive":
         raise ValueError("finger strokes need task.grasp_mode=reactive (the fixed grasp has no finger actions)")
-    stroke = stroke or FingerStrokeParams()
+    if stroke is None:  # the default planner's (conf/planner/default.yaml: the default grip's stroke)
+        from dexdrummer.config import compose
+        from dexdrummer.planning.actions import finger_params
+
+        stroke = finger_params(compose([]))
     lift = stroke.lift if lift is None else lift  # the settled grasp's tip above the head
     reports = []
     run = replace(cfg, stroke="fingers", terminate_on_drop=False, lead_in_s=0.0, tail_s=0.0)

@@ -144,7 +144,8 @@ def finger_nominal(task, physics, params) -> Nominal:
 
 
 def nominal_loop(task, nominal: Nominal):
-    """The action function that plays a ``Nominal`` open loop (what ``dexdrummer play`` does)."""
+    """The action function that plays a ``Nominal`` open loop (what ``dexdrummer play`` does), its
+    actions within the stage's [-1, 1] (a squeeze's target may lie past a joint's range)."""
     import torch
 
     hold = task.hold_action().reshape(task.n_hands, -1)
@@ -155,7 +156,7 @@ def nominal_loop(task, nominal: Nominal):
         action[:, :7] = task.normalise_arm(arm)
         if action.shape[1] > 7:  # the reactive grasp's finger targets
             action[:, 7:] = task.normalise_hand(hand)
-        td["action"] = torch.as_tensor(action.reshape(-1), dtype=torch.float32)
+        td["action"] = torch.as_tensor(np.clip(action, -1.0, 1.0).reshape(-1), dtype=torch.float32)
         return td
 
     return act

@@ -9,7 +9,8 @@ joints or one per joint), at the top the ``top`` offset, in between a blend: a
 finger that turns the stick tip-down flexes for the downstroke, one that turns it
 tip-up for the upstroke. Which finger does which
 depends on where it meets the shaft, so the offsets belong to a grip
-(``conf/planner/default.yaml`` has those of ``conf/grasps/five_finger.yaml``). A stroke may
+(``conf/planner/default.yaml`` has those of the default grip, ``conf/grasps/five_finger.yaml``, held
+with its ``finger_stroke`` settings). A stroke may
 also have a ``fast`` form (its own offsets and leads) for strokes ``fast_interval_s`` apart or
 closer, blended into the slow form up to ``slow_interval_s``, as a drummer's strokes change with
 the tempo. The offsets are added to the grasp's settled finger targets. No composer imports: the
@@ -33,7 +34,9 @@ MAX_FINGER_LEAD_S = 0.1
 
 @dataclass(frozen=True)
 class FingerStrokeParams:
-    # The defaults are conf/planner/default.yaml's (the stroke of conf/grasps/five_finger.yaml).
+    # The defaults stroke a grip held as for arm strokes (the first stroke of five_finger.yaml,
+    # before its finger_stroke settings): grasp-synth's trials rank candidates with them. The
+    # default grip's stroke is conf/planner/default.yaml's.
     strike: dict = field(default_factory=lambda: {"middle": 0.12})  # rad per finger at a strike
     top: dict = field(default_factory=lambda: {"index": 0.05, "middle": -0.05, "ring": -0.2})  # at the top
     max_stroke_s: float = 0.5  # in longer gaps the stick waits at the top
@@ -114,17 +117,20 @@ def score_profile(t: np.ndarray, hit_times: np.ndarray, max_stroke_s: float) -> 
     if hits.size == 0:
         return np.zeros_like(t)
     # The previous and next strike of every sample; before the first a virtual one a stroke
-    # earlier, so the approach is a full downstroke from the top.
+    # earlier, so the first strike is a full stroke, a downstroke from the top. Before that the
+    # stick rests as at a strike: starting at the top instead, the first downstroke (from rest,
+    # while the arm comes in) missed exercise_240's first note (F1 0.97 against 1.0).
     grid = np.r_[hits[0] - max_stroke_s, hits, np.inf]
     k = np.searchsorted(grid, t, side="right")
     prev, nxt = grid[np.maximum(k - 1, 0)], grid[np.minimum(k, len(grid) - 1)]
     half = np.minimum((nxt - prev) / 2.0, max_stroke_s / 2.0)
+    half = np.where(k > 0, half, 1.0)  # before the virtual strike: no stroke to divide by
     since, until = t - prev, nxt - t
     # Rising for half a stroke after a strike, falling for half a stroke before the next.
     up = np.where(since < half, np.sin(0.5 * np.pi * np.clip(since / half, 0, 1)), 1.0)
     down = np.where(until < half, np.sin(0.5 * np.pi * np.clip(until / half, 0, 1)), 1.0)
-    s = 1.0 - np.minimum(up, down)
-    return np.where(np.isfinite(nxt) | (since < half), s, 0.0)
+    s = np.where(np.isfinite(nxt) | (since < half), 1.0 - np.minimum(up, down), 0.0)
+    return np.where(k > 0, s, 1.0)
 
 
 def finger_profiles(profile, t: np.ndarray, params: FingerStrokeParams) -> np.ndarray:
@@ -177,6 +183,9 @@ def params_from_config(node) -> FingerStrokeParams:
     from omegaconf import DictConfig, OmegaConf
 
     data = OmegaConf.to_container(node, resolve=True) if isinstance(node, DictConfig) else dict(node or {})
+    if "fast" in data and data["fast"] is None:
+        # null: no fast form (a planner file over one that has one: merging {} would keep its keys)
+        data["fast"] = {}
     try:
         return FingerStrokeParams(**data)
     except TypeError as exc:

@@ -1,10 +1,9 @@
 """Renders docs/finger_stroke_strip.png: one 2 Hz finger stroke of the default grip, the arm still.
 
-    MUJOCO_GL=egl .venv/bin/python docs/scripts/finger_stroke_strip.py
-    MUJOCO_GL=egl .venv/bin/python docs/scripts/finger_stroke_strip.py task.grasp=five_finger_follow \
-        planner=five_finger_follow out=docs/finger_stroke_strip_follow.png
+    MUJOCO_GL=egl .venv/bin/python docs/scripts/finger_stroke_strip.py [OVERRIDES] [out=FILE]
 
-(config overrides choose another grip and its stroke; ``out=`` another file).
+(config overrides choose another grip, ``task.grasp=PATH``, and its stroke, ``planner.fingers.*``;
+``out=`` another file).
 
 Frames every 0.1 s from 1.0 s into the strokes (the first cycles set the stroke in), seen from the
 side of the stick's swing; the snare lights at the hit.

@@ -55,16 +55,19 @@ def test_the_residual_moves_the_fingers_about_the_stroke_not_the_grasp(finger_en
     env, _ = finger_env
     residual = env.transform[-1]
     residual.step = 0
-    zero, push = (TensorDict({"action": torch.full((residual.policy_action_dim,), v)}, batch_size=[])
-                  for v in (0.0, 0.5))
+    zero = TensorDict({"action": torch.zeros(residual.policy_action_dim)}, batch_size=[])
+    # Each target pushed toward the middle of its range, away from the clamp (the ring's squeeze
+    # holds two of its joints' targets at the top of theirs).
+    first = residual._inv_call(zero.clone())["action"]
+    residual.step = 0
+    push = TensorDict({"action": -0.5 * torch.where(first >= 0, 1.0, -1.0)}, batch_size=[])
     steps = []
     for _ in range(12):
         base = residual._inv_call(zero.clone())["action"]
         residual.step -= 1  # the same step again, with a residual on it
         steps.append(residual._inv_call(push.clone())["action"] - base)
     offsets = torch.stack(steps)[:, 7:]
-    # The same residual gives the same offset on every step (away from the clamp), around a
-    # nominal that moves.
+    # The same residual gives the same offset on every step, around a nominal that moves.
     assert torch.allclose(offsets, offsets[0].expand_as(offsets), atol=1e-6) and offsets[0].abs().min() > 0
 
 

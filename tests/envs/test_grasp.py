@@ -8,6 +8,19 @@ import pytest
 from dexdrummer.envs.grasp_check import check_grasp
 
 
+def arm_grip_text(drop: str | None = None) -> str:
+    """five_finger.yaml without its finger_stroke block (and without the top-level key ``drop``):
+    the grip as arm strokes hold it, for a test to add its own settings to."""
+    from dexdrummer.envs.grasp import CONF_DIR
+
+    rows, in_block = [], False
+    for row in (CONF_DIR / "five_finger.yaml").read_text().splitlines():
+        in_block = row.startswith("finger_stroke:") or (in_block and row.startswith((" ", "#")))
+        if not in_block and not (drop and row.startswith(drop + ":")):
+            rows.append(row)
+    return "\n".join(rows) + "\n"
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("task", ["unimanual_exercise", "bimanual_song"])
 @pytest.mark.parametrize("mode", ["reactive", "fixed"])
@@ -48,7 +61,7 @@ def test_a_finer_physics_step_stiffens_the_pads_and_the_stick_creeps_less(uniman
 def test_finger_strokes_strike_with_the_arm_still(unimanual_cfg):
     from dexdrummer.envs.grasp_check import check_finger_strokes
 
-    (r,) = check_finger_strokes(replace(unimanual_cfg, grasp="five_finger"), rates_hz=(4.0,), duration_s=2.0)
+    (r,) = check_finger_strokes(unimanual_cfg, rates_hz=(4.0,), duration_s=2.0)
     d = r.to_dict()
     assert set(d) == {"rate_hz", "cycles", "hits", "single_hit_cycles", "tip_peak_to_peak_mm", "rotation_deg",
                       "impact_speed_mean", "hold_ratio", "max_drift_mm", "finger_contact_fraction"}
@@ -118,13 +131,10 @@ def test_grasp_synth_writes_a_grasp_file_the_stage_loads(tmp_path, capsys):
 def test_the_back_fingers_contacts_yield_as_the_grip_file_asks_and_keep_the_sticks_friction(unimanual_cfg, tmp_path):
     from dexdrummer.envs.composer_env import make_composer_env
     from dexdrummer.envs.config import VariationConfig
-    from dexdrummer.envs.grasp import CONF_DIR
     from dexdrummer.envs.models.contact import grip_solref
 
-    text = "\n".join(line for line in (CONF_DIR / "five_finger.yaml").read_text().splitlines()
-                     if not line.startswith("back_timeconst"))
     soft = tmp_path / "soft.yaml"
-    soft.write_text(text + "\nback_timeconst: 0.02\n")
+    soft.write_text(arm_grip_text(drop="back_timeconst") + "back_timeconst: 0.02\n")
     cfg = replace(unimanual_cfg, grasp=str(soft), variation=VariationConfig(stick_friction=0.2))
     env = make_composer_env(cfg, seed=3)
     env.reset()
@@ -149,60 +159,63 @@ def test_the_back_fingers_contacts_yield_as_the_grip_file_asks_and_keep_the_stic
 @pytest.mark.parametrize("entry", ["back_timeconst: 0.5", "back_timeconst: 0.0001", "back_timeconst: soft",
                                    "pad_torsion: null", "flex_kv: stiff", "no_such_key: 1",
                                    "finger_stroke: {hand_qpos: 1}", "finger_stroke: {flex_kp: [1, 2]}",
-                                   "finger_stroke: {squeeze_torque: [0.3, 0.3, 0.3, 0.9, 0.1]}", "finger_stroke: soft"])
+                                   "finger_stroke: {squeeze_torque: [0.3, 0.3, 0.3, 0.9, 0.1]}", "finger_stroke: soft",
+                                   "finger_stroke: {back_timeconst: 0.5}"])
 def test_a_grip_file_value_of_the_wrong_kind_is_a_config_error(tmp_path, entry):
     from dexdrummer.config import ConfigError
-    from dexdrummer.envs.grasp import CONF_DIR, load_grasp
+    from dexdrummer.envs.grasp import load_grasp
 
     key = entry.split(":")[0]
-    kept = [row for row in (CONF_DIR / "five_finger.yaml").read_text().splitlines() if not row.startswith(key + ":")]
     bad = tmp_path / "bad.yaml"
-    bad.write_text("\n".join(kept) + f"\n{entry}\n")
+    bad.write_text(arm_grip_text(drop=key) + f"{entry}\n")
     with pytest.raises(ConfigError, match="bad.yaml") as err:  # one line naming the file and what is wrong
         load_grasp(str(bad))
     assert "\n" not in str(err.value) and (key in str(err.value) or "stiff" in str(err.value))
 
 
 def test_finger_strokes_hold_the_grip_with_its_finger_stroke_servo_settings(unimanual_cfg, tmp_path):
-    """A grip file's finger_stroke block sets the servos for finger strokes only, on both hands;
-    the joints and stick pose the fingers settle on are the grip's either way."""
+    """A grip file's finger_stroke block sets the servos and the back fingers' contacts for finger
+    strokes only, on both hands; the joints and stick pose the fingers settle on are the grip's
+    either way."""
     from dexdrummer.envs.composer_env import make_composer_env
-    from dexdrummer.envs.grasp import CONF_DIR, FINGER_OF_JOINT, FLEX_MASK, load_grasp
+    from dexdrummer.envs.grasp import FINGER_OF_JOINT, FLEX_MASK, load_grasp
+    from dexdrummer.envs.models.contact import grip_solref
 
     grip = tmp_path / "grip.yaml"
-    grip.write_text((CONF_DIR / "five_finger.yaml").read_text()
-                    + "finger_stroke:\n  flex_kp: [20, 20, 40, 3, 40]\n  squeeze_torque: [0.3, 0.3, 0.2, 0.35, 0.15]\n")
+    grip.write_text(arm_grip_text() + "finger_stroke:\n  flex_kp: [20, 20, 40, 3, 40]\n"
+                    "  squeeze_torque: [0.3, 0.3, 0.2, 0.35, 0.15]\n  back_timeconst: 0.02\n")
     spec = load_grasp(str(grip))
-    assert spec.for_stroke("arm") is spec and spec.flex_kp == (20, 20, 40, 40, 40)
+    assert spec.for_stroke("arm") is spec and spec.flex_kp == (20, 20, 40, 40, 40) and spec.back_timeconst is None
     for side in (spec, spec.mirrored()):
         held = side.for_stroke("fingers")
         assert held.flex_kp == (20, 20, 40, 3, 40) and held.squeeze_torque[3] == 0.35 and held.flex_kv == spec.flex_kv
+        assert held.back_timeconst == 0.02
         assert np.array_equal(held.hand_qpos, spec.hand_qpos) and np.array_equal(held.axis_in_palm, side.axis_in_palm)
     ring = np.flatnonzero(FLEX_MASK & (FINGER_OF_JOINT == 4))
-    for stroke, kp in (("arm", 40.0), ("fingers", 3.0)):
+    for stroke, kp, solref in (("arm", 40.0, grip_solref(unimanual_cfg.physics_timestep)), ("fingers", 3.0, (0.02, 1.0))):
         env = make_composer_env(replace(unimanual_cfg, grasp=str(grip), stroke=stroke), seed=0)
         env.reset()
-        act = env.physics.bind(env.task.hands[0].actuators).element_id[ring]
-        assert np.allclose(env.physics.model.actuator_gainprm[act, 0], kp)
+        for hand in env.task.hands:
+            act = env.physics.bind(hand.actuators).element_id[ring]
+            assert np.allclose(env.physics.model.actuator_gainprm[act, 0], kp)
+            links = env.physics.bind(hand.link_geoms(4)).element_id  # the ring finger's
+            assert np.allclose(env.physics.model.geom_solref[links], solref)
 
 
-def test_back_fingers_that_yield_and_follow_stay_on_the_shaft_through_finger_strokes(unimanual_cfg):
-    """five_finger_follow (yielding back-finger contacts; for finger strokes a spring of a ring) and
-    its stroke (a slow and a fast form) against the default grip's: the back fingers touch the
-    shaft most of the stroke at 2 and 4 Hz, not only at its ends; its arm strokes keep the default's
-    servos."""
-    from dexdrummer.config import compose
-    from dexdrummer.envs.grasp import load_grasp
+def test_the_grips_finger_stroke_settings_keep_the_back_fingers_on_the_shaft(unimanual_cfg, tmp_path):
+    """The default grip holds finger strokes with its finger_stroke settings (yielding back-finger
+    contacts, a spring of a ring) and strikes with the default stroke (a slow and a fast form);
+    held as for arm strokes and struck with the stroke grasp-synth tries (FingerStrokeParams'
+    defaults), the same grip touches the shaft only at the stroke's ends. Both at 2 and 4 Hz."""
     from dexdrummer.envs.grasp_check import check_finger_strokes
-    from dexdrummer.planning.actions import finger_params
+    from dexdrummer.planning.finger_stroke import FingerStrokeParams
 
-    follow_grip, default_grip = load_grasp("five_finger_follow"), load_grasp("five_finger")
-    held = follow_grip.for_stroke("arm")
-    assert (held.flex_kp, held.squeeze_torque) == (default_grip.flex_kp, default_grip.squeeze_torque)
+    firm = tmp_path / "firm.yaml"
+    firm.write_text(arm_grip_text())
     rates = (2.0, 4.0)
-    stiff = check_finger_strokes(replace(unimanual_cfg, grasp="five_finger"), rates_hz=rates, duration_s=2.0)
-    follow = check_finger_strokes(replace(unimanual_cfg, grasp="five_finger_follow"), rates_hz=rates,
-                                  duration_s=2.0, stroke=finger_params(compose(["planner=five_finger_follow"])))
+    stiff = check_finger_strokes(replace(unimanual_cfg, grasp=str(firm)), rates_hz=rates, duration_s=2.0,
+                                 stroke=FingerStrokeParams())
+    follow = check_finger_strokes(unimanual_cfg, rates_hz=rates, duration_s=2.0)  # the default planner's stroke
     for s, f in zip(stiff, follow):
         # measured 4 of 4 and 7 of 8 cycles with one hit
         assert f.hold_ratio == 1.0 and f.single_hit_cycles >= 0.75 * f.cycles and f.tip_peak_to_peak_mm > 30.0

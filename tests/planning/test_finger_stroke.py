@@ -33,6 +33,20 @@ def test_score_profile_waits_at_the_top_through_long_gaps():
     assert 0.0 < score_profile(np.array([2.9]), hits, 0.5)[0] < 1.0  # coming down for the strike at 3 s
 
 
+def test_score_profile_makes_the_first_strike_a_full_stroke():
+    """A song's first strike is a whole stroke (up from the head, a downstroke from the top), the
+    stick resting as at a strike before it; a long lead-in divides by no zero-length stroke."""
+    hits = np.array([1.0, 1.25])
+    t = np.array([-0.1, 0.0, 0.5, 0.5 + 1e-9, 0.75, 0.875, 1.0])
+    with np.errstate(all="raise"):
+        s = score_profile(t, hits, max_stroke_s=0.5)
+    assert np.all(s[:3] == 1.0) and s[3] == pytest.approx(1.0) and s[4] == pytest.approx(0.0, abs=1e-12)
+    assert 0.0 < s[5] < 1.0 and s[6] == pytest.approx(1.0)
+    # the downstroke into the first strike is that into any strike after a long gap
+    later = score_profile(np.array([10.875]), np.r_[hits[0] - 9.0, hits + 10.0], max_stroke_s=0.5)
+    assert later[0] == pytest.approx(s[5])
+
+
 def test_offsets_take_each_finger_s_strike_and_top_values():
     p = FingerStrokeParams(strike={"middle": 0.12, "ring": 0.0}, top={"index": 0.15, "ring": -0.2})
     strike, top = finger_offsets(np.array([1.0, 0.0]), p)
