@@ -42,9 +42,9 @@ fingers:                # finger strokes (dexdrummer/planning/finger_stroke.py):
   # strike (the downstroke) and at the top (the upstroke), for the default grip as it holds finger
   # strokes (conf/grasps/five_finger.yaml and its finger_stroke settings): its middle and ring both
   # press the butt toward the palm, tip down, against the pinch (which turns the stick tip up when
-  # they let go). The middle (43.6
-  # N m/rad) drives the downstroke and eases off for the upstroke, the ring (a 2.08 N m/rad spring)
-  # follows the shaft both ways and opens for the upstroke, the index lifts at the top. Found by
+  # they let go). The middle (43.6 N m/rad) drives the downstroke and eases off for the upstroke,
+  # the ring (a 2.08 N m/rad spring) follows the shaft both ways and opens for the upstroke, the
+  # index lifts at the top. Found by
   # (1+4)-ES runs on both tasks (DEVELOPERS.md, "Servos for the stroke, a stroke for the tempo");
   # measured with the arm still (`grasp-check mode=fingers`, 20 s): see the README's grip section.
   # Other grips need their own (the signs depend on where each finger meets the shaft).

@@ -61,9 +61,9 @@ class GraspSpec:
     # differ from the arm strokes'. The DG-5F's driver sets gains at run time, as a drummer holds
     # the butt firmly for arm strokes and lets the back fingers follow the stick for finger strokes.
     # A rubber pad is stiffer pressed hard than touched lightly, and MuJoCo's contacts are linear,
-    # so each stroke takes the stiffness of its load: the back fingers' yielding contacts where they
-    # ride the shaft (on the firm arm-stroke grip they let the stick bounce: double hits). The
-    # grip's joints and stick pose do not change.
+    # so each stroke takes the stiffness of its load: the back fingers' contacts yield where they
+    # ride the shaft (in arm strokes, held firm, yielding contacts let the stick bounce: scripted
+    # strokes hit twice). The grip's joints and stick pose do not change.
     finger_stroke: tuple = ()
     close_s: float = 0.6
     settle_max_s: float = 1.5

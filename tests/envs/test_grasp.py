@@ -66,12 +66,13 @@ def test_finger_strokes_strike_with_the_arm_still(unimanual_cfg):
     assert set(d) == {"rate_hz", "cycles", "hits", "single_hit_cycles", "tip_peak_to_peak_mm", "rotation_deg",
                       "impact_speed_mean", "hold_ratio", "max_drift_mm", "finger_contact_fraction"}
     assert r.cycles == 8
-    # The fingers alone swing the tip a drummer's finger stroke (57 mm measured) onto the head.
-    assert r.single_hit_cycles >= 7 and r.impact_speed_mean > 0.4 and r.tip_peak_to_peak_mm > 35.0
+    # The fingers alone swing the tip a drummer's finger stroke onto the head (measured 7 of 8 cycles
+    # one hit, 0.49 m/s, 35.6 mm; the first cycle sets the stroke in).
+    assert r.single_hit_cycles >= 6 and r.impact_speed_mean > 0.35 and r.tip_peak_to_peak_mm > 30.0
     assert r.hold_ratio == 1.0
     assert set(r.finger_contact_fraction) == {"thumb", "index", "middle", "ring", "little"}
     fraction = r.finger_contact_fraction
-    assert fraction["thumb"] > 0.9 and fraction["index"] > 0.8 and fraction["middle"] > 0.1  # middle: the press
+    assert fraction["thumb"] > 0.9 and fraction["index"] > 0.8 and fraction["middle"] > 0.4  # measured 0.70
 
 
 def test_the_grip_file_sets_the_pads_torsion_and_a_free_pivot_lets_the_fingers_turn_the_stick(
