@@ -45,6 +45,15 @@ planner:
     max_clearance_lift: 0.3
     max_stroke_s: 0.5
     strike_lead_s: 0.02
+    shared_grip_gap: 0.12
+  hands:
+    min_interval_s: 0.15
+    max_travel_speed: 1.75
+    chord_window_s: 1.0e-06
+    travel_per_m: 1.0
+    crossing: 0.5
+    far_side: 0.05
+    pass_window_s: 0.5
   arm:
     tracking: 100.0
     velocity: 0.001
@@ -57,19 +66,77 @@ planner:
   fingers:
     strike:
       thumb: 0.0
-      index: 0.0
-      middle: 0.12
-      ring: 0.0
+      index:
+      - 0.076
+      - -0.082
+      - 0.067
+      middle:
+      - 0.087
+      - 0.131
+      - 0.172
+      ring:
+      - 0.16
+      - 0.084
+      - 0.016
       little: 0.0
     top:
       thumb: 0.0
-      index: 0.05
-      middle: -0.05
-      ring: -0.2
+      index:
+      - 0.049
+      - -0.044
+      - 0.109
+      middle:
+      - -0.02
+      - 0.004
+      - 0.028
+      ring:
+      - -0.234
+      - -0.199
+      - -0.142
       little: 0.0
     max_stroke_s: 0.5
-    lead_s: 0.01
-    lift: 0.025
+    lead_s: -0.022
+    finger_lead_s:
+      middle: 0.003
+      ring: 0.016
+    lift: 0.023
+    fast:
+      strike:
+        thumb: 0.0
+        index:
+        - 0.109
+        - -0.171
+        - 0.057
+        middle:
+        - 0.021
+        - 0.122
+        - 0.236
+        ring:
+        - 0.16
+        - 0.181
+        - -0.08
+        little: 0.0
+      top:
+        thumb: 0.0
+        index:
+        - 0.046
+        - -0.11
+        - 0.137
+        middle:
+        - -0.047
+        - 0.022
+        - 0.09
+        ring:
+        - -0.068
+        - -0.342
+        - -0.119
+        little: 0.0
+      lead_s: -0.019
+      finger_lead_s:
+        middle: -0.01
+        ring: 0.0
+    fast_interval_s: 0.25
+    slow_interval_s: 0.5
 reward:
   terms:
     fingertip:
@@ -171,14 +238,14 @@ wandb:
   - seed=1
   - ablation=finger_vs_arm
   - scale=cpu
-  id: 63c8526451ce3689
+  id: 3e4bb82e4e6f20d2
   resume: allow
   reinit: finish_previous
 ablation: finger_vs_arm
 resume: null
 checkpoint: null
 seed: 1
-out: /work/main/runs/sweep_finger_vs_arm/+condition=finger,seed=1,song=exercise_60
+out: /work/exp/s17/fva/+condition=finger,seed=1,song=exercise_60
 conditions:
   finger:
     drive: finger
