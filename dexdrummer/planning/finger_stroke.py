@@ -118,19 +118,19 @@ def score_profile(t: np.ndarray, hit_times: np.ndarray, max_stroke_s: float) -> 
         return np.zeros_like(t)
     # The previous and next strike of every sample; before the first a virtual one a stroke
     # earlier, so the first strike is a full stroke, a downstroke from the top. Before that the
-    # stick rests as at a strike: starting at the top instead, the first downstroke (from rest,
-    # while the arm comes in) missed exercise_240's first note (F1 0.97 against 1.0).
+    # stick rests as at that virtual strike: starting at the top instead, the first downstroke
+    # (from rest, while the arm comes in) missed exercise_240's first note (F1 0.97 against 1.0).
     grid = np.r_[hits[0] - max_stroke_s, hits, np.inf]
+    t = np.maximum(t, grid[0])
     k = np.searchsorted(grid, t, side="right")
-    prev, nxt = grid[np.maximum(k - 1, 0)], grid[np.minimum(k, len(grid) - 1)]
+    prev, nxt = grid[k - 1], grid[np.minimum(k, len(grid) - 1)]
     half = np.minimum((nxt - prev) / 2.0, max_stroke_s / 2.0)
-    half = np.where(k > 0, half, 1.0)  # before the virtual strike: no stroke to divide by
     since, until = t - prev, nxt - t
     # Rising for half a stroke after a strike, falling for half a stroke before the next.
     up = np.where(since < half, np.sin(0.5 * np.pi * np.clip(since / half, 0, 1)), 1.0)
     down = np.where(until < half, np.sin(0.5 * np.pi * np.clip(until / half, 0, 1)), 1.0)
-    s = np.where(np.isfinite(nxt) | (since < half), 1.0 - np.minimum(up, down), 0.0)
-    return np.where(k > 0, s, 1.0)
+    s = 1.0 - np.minimum(up, down)
+    return np.where(np.isfinite(nxt) | (since < half), s, 0.0)
 
 
 def finger_profiles(profile, t: np.ndarray, params: FingerStrokeParams) -> np.ndarray:
