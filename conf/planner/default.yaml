@@ -60,7 +60,8 @@ fingers:                # finger strokes (dexdrummer/planning/finger_stroke.py):
   lift: 0.023           # with stroke=fingers, the settled grasp's tip this far (m) above the piece
   fast:                 # the stroke for strikes fast_interval_s apart or closer (strike, top, lead_s,
                         # finger_lead_s; what it leaves out is the above), blended into the above up to
-                        # slow_interval_s; {} or null: one stroke at every tempo. This one was searched at
+                        # slow_interval_s; null: one stroke at every tempo (planner.fingers.fast=null:
+                        # an override of {} merges into this one and keeps it). This one was searched at
                         # 4 Hz, the one above at 2 Hz, each on both tasks over 10 s
     strike: {thumb: 0.0, index: [0.109, -0.171, 0.057], middle: [0.021, 0.122, 0.236], ring: [0.16, 0.181, -0.08], little: 0.0}
     top: {thumb: 0.0, index: [0.046, -0.11, 0.137], middle: [-0.047, 0.022, 0.09], ring: [-0.068, -0.342, -0.119], little: 0.0}

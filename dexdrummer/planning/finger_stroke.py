@@ -184,7 +184,8 @@ def params_from_config(node) -> FingerStrokeParams:
 
     data = OmegaConf.to_container(node, resolve=True) if isinstance(node, DictConfig) else dict(node or {})
     if "fast" in data and data["fast"] is None:
-        # null: no fast form (a planner file over one that has one: merging {} would keep its keys)
+        # null: no fast form (planner.fingers.fast=null; an override or planner file of {} merges
+        # into the default's fast form and keeps its keys)
         data["fast"] = {}
     try:
         return FingerStrokeParams(**data)

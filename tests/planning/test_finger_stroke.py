@@ -135,3 +135,14 @@ def test_impossible_stroke_parameters_are_refused():
         FingerStrokeParams(top={"pinky": 0.1})
     with pytest.raises(ValueError, match="max_stroke_s"):
         FingerStrokeParams(max_stroke_s=0.0)
+
+
+def test_a_null_fast_form_leaves_one_stroke_at_every_tempo():
+    """`planner.fingers.fast=null` turns the default planner's fast form off (an override of {}
+    would merge into it and keep it)."""
+    from dexdrummer.config import compose
+    from dexdrummer.planning.actions import finger_params
+
+    assert finger_params(compose([])).fast
+    one = finger_params(compose(["planner.fingers.fast=null"]))
+    assert one.fast == {} and one.fast_form() == one
