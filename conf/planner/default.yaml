@@ -51,11 +51,13 @@ fingers:                # finger strokes (dexdrummer/planning/finger_stroke.py):
   strike: {thumb: 0.0, index: [0.076, -0.082, 0.067], middle: [0.087, 0.131, 0.172], ring: [0.16, 0.084, 0.016], little: 0.0}
   top: {thumb: 0.0, index: [0.049, -0.044, 0.109], middle: [-0.02, 0.004, 0.028], ring: [-0.234, -0.199, -0.142], little: 0.0}
   max_stroke_s: 0.5     # in longer gaps the stick waits at the top
-  lead_s: -0.022        # the press leads the strike by this much; negative: it follows the note. The
+  lead_s: -0.06         # the press leads the strike by this much; negative: it follows the note. The
                         # yielding ring lets the tip reach the head before the fingers' full press, as
-                        # an arm stroke's bead meets the head before its planned bottom: with the
-                        # search's own leads (49 ms earlier) `play song=exercise_240` hit 49 ms early
-                        # (F1 0.65), 3 ms off with these (F1 1.0)
+                        # an arm stroke's bead meets the head before its planned bottom. Set by
+                        # `play task=unimanual_exercise song=exercise_60|120 planner.stroke=fingers`,
+                        # strokes of this slow form: -0.022 hit 42 / 40 ms early (F1 0.8 / 0.9), -0.05
+                        # 20 / 15, -0.06 9 / 6 ms (F1 1.0 from -0.055 to -0.065); `grasp-check
+                        # mode=fingers` at 2 Hz gives the same figures within a few hundredths
   finger_lead_s: {middle: 0.003, ring: 0.016}  # s, a finger's own lead on top of lead_s
   lift: 0.023           # with stroke=fingers, the settled grasp's tip this far (m) above the piece
   fast:                 # the stroke for strikes fast_interval_s apart or closer (strike, top, lead_s,
