@@ -106,8 +106,10 @@ def test_fast_strokes_take_the_fast_form_and_slow_ones_the_slow_form():
                               fast={"strike": {"middle": 0.2}, "lead_s": 0.02})
     fast = FingerStrokeParams(strike={"middle": 0.2}, top={"ring": -0.2}, lead_s=0.02)
     assert both.fast_form() == fast
-    assert np.allclose(stroke_offsets(press, t, both, 0.5), stroke_offsets(press, t, slow, 0.5))
-    assert np.allclose(stroke_offsets(press, t, both, 0.2), stroke_offsets(press, t, fast, 0.2))
+    # Each form to the last bit at its own end, so that the fast stroke's figures do not move with
+    # the slow form's settings (the 4 Hz check's did, by 0.03 m/s, when the blend was slow + w (fast - slow))
+    assert np.array_equal(stroke_offsets(press, t, both, 0.5), stroke_offsets(press, t, slow, 0.5))
+    assert np.array_equal(stroke_offsets(press, t, both, 0.2), stroke_offsets(press, t, fast, 0.2))
     mid = stroke_offsets(press, t, both, 0.375)  # half-way between 0.25 and 0.5
     assert np.allclose(mid, (stroke_offsets(press, t, slow, 1) + stroke_offsets(press, t, fast, 1)) / 2)
     # With no fast form every tempo plays the one stroke, as before.
