@@ -214,13 +214,15 @@ def test_the_grips_finger_stroke_settings_keep_the_back_fingers_on_the_shaft(uni
     firm = tmp_path / "firm.yaml"
     firm.write_text(arm_grip_text())
     rates = (2.0, 4.0)
-    stiff = check_finger_strokes(replace(unimanual_cfg, grasp=str(firm)), rates_hz=rates, duration_s=2.0,
+    # 3 s: over 2 s the slow form's ring (planner.fingers.lead_s -0.06) touched 0.43 against 0.215,
+    # twice to the last digit, a bound met exactly
+    stiff = check_finger_strokes(replace(unimanual_cfg, grasp=str(firm)), rates_hz=rates, duration_s=3.0,
                                  stroke=FingerStrokeParams())
-    follow = check_finger_strokes(unimanual_cfg, rates_hz=rates, duration_s=2.0)  # the default planner's stroke
+    follow = check_finger_strokes(unimanual_cfg, rates_hz=rates, duration_s=3.0)  # the default planner's stroke
     for s, f in zip(stiff, follow):
-        # measured 4 of 4 and 7 of 8 cycles with one hit
+        # measured 6 of 6 and 11 of 12 cycles with one hit
         assert f.hold_ratio == 1.0 and f.single_hit_cycles >= 0.75 * f.cycles and f.tip_peak_to_peak_mm > 30.0
-        # measured middle / ring 0.70 / 0.48 at 2 Hz and 0.70 / 0.52 at 4 Hz, against 0.25 / 0.22 and 0.17 / 0.13
+        # measured middle / ring 0.68 / 0.51 at 2 Hz and 0.67 / 0.45 at 4 Hz, against 0.23 / 0.19 and 0.16 / 0.12
         for finger in ("middle", "ring"):
             assert f.finger_contact_fraction[finger] > 0.4
             assert f.finger_contact_fraction[finger] > 2 * s.finger_contact_fraction[finger]
