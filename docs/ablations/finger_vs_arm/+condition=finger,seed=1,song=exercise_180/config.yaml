@@ -95,7 +95,7 @@ planner:
       - -0.142
       little: 0.0
     max_stroke_s: 0.5
-    lead_s: -0.022
+    lead_s: -0.06
     finger_lead_s:
       middle: 0.003
       ring: 0.016
@@ -238,14 +238,14 @@ wandb:
   - seed=1
   - ablation=finger_vs_arm
   - scale=cpu
-  id: 8f11555c3ad70454
+  id: '90962980e1099041'
   resume: allow
   reinit: finish_previous
 ablation: finger_vs_arm
 resume: null
 checkpoint: null
 seed: 1
-out: /work/exp/s17/fva/+condition=finger,seed=1,song=exercise_180
+out: /work/exp/s19/fva/+condition=finger,seed=1,song=exercise_180
 conditions:
   finger:
     drive: finger

@@ -95,7 +95,7 @@ planner:
       - -0.142
       little: 0.0
     max_stroke_s: 0.5
-    lead_s: -0.022
+    lead_s: -0.06
     finger_lead_s:
       middle: 0.003
       ring: 0.016
@@ -238,14 +238,14 @@ wandb:
   - seed=0
   - ablation=finger_vs_arm
   - scale=cpu
-  id: b3b7ea4b4cdf86cf
+  id: d0fadc9510f16b4d
   resume: allow
   reinit: finish_previous
 ablation: finger_vs_arm
 resume: null
 checkpoint: null
 seed: 0
-out: /work/exp/s17/fva/+condition=finger_no_curriculum,seed=0,song=exercise_60
+out: /work/exp/s19/fva/+condition=finger_no_curriculum,seed=0,song=exercise_60
 conditions:
   finger:
     drive: finger

@@ -95,7 +95,7 @@ planner:
       - -0.142
       little: 0.0
     max_stroke_s: 0.5
-    lead_s: -0.022
+    lead_s: -0.06
     finger_lead_s:
       middle: 0.003
       ring: 0.016
