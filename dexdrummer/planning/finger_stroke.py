@@ -174,7 +174,8 @@ def stroke_offsets(profile, t: np.ndarray, params: FingerStrokeParams, interval)
     fast_form = params.fast_form()
     fast = finger_offsets(finger_profiles(profile, t, fast_form), fast_form)
     span = params.slow_interval_s - params.fast_interval_s
-    w = np.clip((params.slow_interval_s - np.broadcast_to(np.asarray(interval, float), np.shape(t))) / span, 0.0, 1.0)[:, None]
+    interval = np.broadcast_to(np.asarray(interval, float), np.shape(t))
+    w = np.clip((params.slow_interval_s - interval) / span, 0.0, 1.0)[:, None]
     # Weighted so that each form is exact at its own end (slow + w (fast - slow) is not fast to
     # the last bit at w = 1, and the 4 Hz stroke's figures moved by 0.03 m/s with the slow form)
     return (1.0 - w) * slow + w * fast
