@@ -115,6 +115,7 @@ def finger_nominal(task, physics, params) -> Nominal:
     fingers strike at the hand's hit times (``planning.finger_stroke``) around the settled grasp."""
     from dexdrummer.config import ConfigError
     from dexdrummer.envs.scripted import plan_stroke
+    from dexdrummer.envs.task import HAND_NAMES
     from dexdrummer.planning.finger_stroke import score_profile, stroke_intervals, stroke_offsets
 
     if task.cfg.grasp_mode != "reactive":
@@ -129,7 +130,7 @@ def finger_nominal(task, physics, params) -> Nominal:
         mine = [hit for hit, owner in zip(task.score.hits, hand_of) if owner == h]
         pieces = sorted({hit.piece for hit in mine})
         if len(pieces) > 1:
-            raise ConfigError(f"planner.stroke=fingers plays one piece per hand; the {('right', 'left')[h]} hand "
+            raise ConfigError(f"planner.stroke=fingers plays one piece per hand; the {HAND_NAMES[h]} hand "
                               f"has {', '.join(pieces)}")
         if not pieces:
             continue

@@ -21,6 +21,7 @@ from dexdrummer.envs.composer_env import make_composer_env
 from dexdrummer.envs.grasp_check import DEFAULT_LIFT, DEFAULT_PRESS
 from dexdrummer.envs.models import panda
 from dexdrummer.envs.scripted import plan_stroke
+from dexdrummer.envs.task import HAND_NAMES
 from dexdrummer.envs.torchrl_env import task_config_from
 from dexdrummer.planning.actions import finger_params
 
@@ -43,8 +44,7 @@ def main(args: list[str]) -> None:
         for hand in range(task.n_hands):
             still = plan_stroke(task, physics, hand, piece, lift=still_lift, press=0.0)
             arm = plan_stroke(task, physics, hand, piece, lift=DEFAULT_LIFT, press=DEFAULT_PRESS)
-            side = ("right", "left")[hand]
-            print(f"{piece:10s} {side:5s} {margin(still.q_top):>16s} {margin(arm.q_top):>16s} "
+            print(f"{piece:10s} {HAND_NAMES[hand]:5s} {margin(still.q_top):>16s} {margin(arm.q_top):>16s} "
                   f"{margin(arm.q_bottom):>16s}", flush=True)
 
 
