@@ -46,4 +46,4 @@ pad_rolling: 0   # m, their rolling friction (GraspSpec.pad_rolling)
 finger_stroke:       # GraspSpec.finger_stroke; arm strokes keep the above
   squeeze_torque: [0.3, 0.3, 0.309, 0.393, 0.15]
   flex_kp: [20, 20, 43.6, 2.08, 40]   # the ring a spring that follows the shaft
-  back_timeconst: 0.0043   # s, the back fingers' contacts (GraspSpec.back_timeconst)
+  back_timeconst: 0.008    # s, the back fingers' contacts (GraspSpec.back_timeconst)

@@ -44,30 +44,38 @@ fingers:                # finger strokes (dexdrummer/planning/finger_stroke.py):
   # press the butt toward the palm, tip down, against the pinch (which turns the stick tip up when
   # they let go). The middle (43.6 N m/rad) drives the downstroke and eases off for the upstroke,
   # the ring (a 2.08 N m/rad spring) follows the shaft both ways and opens for the upstroke, the
-  # index lifts at the top. Found by
-  # (1+4)-ES runs on both tasks (DEVELOPERS.md, "Servos for the stroke, a stroke for the tempo");
-  # measured with the arm still (`grasp-check mode=fingers`, 20 s): see the README's grip section.
-  # Other grips need their own (the signs depend on where each finger meets the shaft).
-  strike: {thumb: 0.0, index: [0.076, -0.082, 0.067], middle: [0.087, 0.131, 0.172], ring: [0.16, 0.084, 0.016], little: 0.0}
-  top: {thumb: 0.0, index: [0.049, -0.044, 0.109], middle: [-0.02, 0.004, 0.028], ring: [-0.234, -0.199, -0.142], little: 0.0}
+  # index lifts at the top. Each form found by a CMA-ES run on both tasks at its own rate, scored by
+  # the worst of issue 13's goals (DEVELOPERS.md, "A steeper press, and the stick meeting the head
+  # as over the snare"); measured with the arm still (`grasp-check mode=fingers`, 20 s): see the
+  # README's grip section. Other grips need their own (the signs depend on where each finger meets
+  # the shaft).
+  strike: {thumb: 0.0, index: [0.064, -0.0655, 0.003], middle: [0.0541, 0.1772, 0.2009], ring: [0.1836, 0.0278, -0.0345], little: 0.0}
+  top: {thumb: 0.0, index: [-0.0183, -0.0068, 0.128], middle: [-0.0396, 0.0369, 0.0098], ring: [-0.2218, -0.2514, -0.2609], little: 0.0}
+  shape: 1.382          # each finger presses s ** shape of the press profile s (1 at a strike, 0 at the
+                        # top): above 1 a narrower press and a longer top, so a quicker downstroke from
+                        # the same top (at 1 the 2 Hz strike was 0.67 m/s, at 1.5 0.90 and at 2 1.08,
+                        # with the same swing), which the 2 Hz stroke spends on a higher top
   max_stroke_s: 0.5     # in longer gaps the stick waits at the top
-  lead_s: -0.06         # the press leads the strike by this much; negative: it follows the note. The
+  lead_s: -0.0677       # the press leads the strike by this much; negative: it follows the note. The
                         # yielding ring lets the tip reach the head before the fingers' full press, as
-                        # an arm stroke's bead meets the head before its planned bottom. Set by
-                        # `play task=unimanual_exercise song=exercise_60|120 planner.stroke=fingers`,
-                        # strokes of this slow form: -0.022 hit 42 / 40 ms early (F1 0.8 / 0.9), -0.05
-                        # 20 / 15, -0.06 9 / 6 ms (F1 1.0 from -0.055 to -0.065); `grasp-check
-                        # mode=fingers` at 2 Hz gives the same figures within a few hundredths
-  finger_lead_s: {middle: 0.003, ring: 0.016}  # s, a finger's own lead on top of lead_s
-  lift: 0.023           # with stroke=fingers, the settled grasp's tip this far (m) above the piece
+                        # an arm stroke's bead meets the head before its planned bottom. Searched with
+                        # the offsets, held to the hits' timing of the stroke before it (`play
+                        # task=unimanual_exercise song=exercise_60|120 planner.stroke=fingers`: 9 / 6 ms)
+  finger_lead_s: {middle: -0.0032, ring: 0.0192}  # s, a finger's own lead on top of lead_s
+  lift: 0.023           # with stroke=fingers, the settled grasp's tip this far (m) above the piece ...
+  head_pitch_deg: 30.0  # ... the stick meeting the piece's head at this angle (the exercise's snare:
+                        # 25.4 degrees below the horizontal, as the arm strokes' 25 meet it at 29.6;
+                        # the full kit's toms, tilted toward the player, 15.7: at 25 they met the stick
+                        # at 39 degrees, and the tip's swing along the head's normal fell by a tenth)
   fast:                 # the stroke for strikes fast_interval_s apart or closer (strike, top, lead_s,
-                        # finger_lead_s; what it leaves out is the above), blended into the above up to
-                        # slow_interval_s; null: one stroke at every tempo (planner.fingers.fast=null:
+                        # finger_lead_s, shape; what it leaves out is the above), blended into the above
+                        # up to slow_interval_s; null: one stroke at every tempo (planner.fingers.fast=null:
                         # an override of {} merges into this one and keeps it). This one was searched at
-                        # 4 Hz, the one above at 2 Hz, each on both tasks over 10 s
-    strike: {thumb: 0.0, index: [0.109, -0.171, 0.057], middle: [0.021, 0.122, 0.236], ring: [0.16, 0.181, -0.08], little: 0.0}
-    top: {thumb: 0.0, index: [0.046, -0.11, 0.137], middle: [-0.047, 0.022, 0.09], ring: [-0.068, -0.342, -0.119], little: 0.0}
-    lead_s: -0.019
-    finger_lead_s: {middle: -0.010, ring: 0.000}
+                        # 4 Hz, the one above at 2 Hz, each on both tasks over 12 s
+    strike: {thumb: 0.0, index: [0.1458, -0.1571, 0.0754], middle: [0.0459, 0.1121, 0.2481], ring: [0.1246, 0.192, -0.0908], little: 0.0}
+    top: {thumb: 0.0, index: [0.0643, -0.0968, 0.1477], middle: [-0.0341, -0.002, 0.1217], ring: [-0.0559, -0.3358, -0.1046], little: 0.0}
+    shape: 1.119
+    lead_s: -0.0201
+    finger_lead_s: {middle: -0.0187, ring: 0.003}
   fast_interval_s: 0.25
   slow_interval_s: 0.5

@@ -155,7 +155,7 @@ def check_finger_strokes(cfg: TaskConfig, rates_hz=(2.0, 4.0), duration_s: float
         env.reset()
         task, physics = env.task, env.physics
         piece = _nearest_piece(task, physics, hand)
-        still = plan_stroke(task, physics, hand, piece, lift=lift, press=0.0)
+        still = plan_stroke(task, physics, hand, piece, lift=lift, press=0.0, head_pitch_deg=stroke.head_pitch_deg)
         normal = np.asarray(task.layout.pieces[piece].normal)
         start = task.settled.qpos[task._arm_joint_qadr]
         hold = task.hold_action().reshape(task.n_hands, -1)

@@ -21,7 +21,7 @@ from dexdrummer.envs.models.panda import KP as PANDA_KP
 from dexdrummer.envs.models.panda import KV as PANDA_KV
 
 SERVO_LAG_S = float(np.median(PANDA_KV / PANDA_KP))  # 0.1 s: the first-order lag of the arm servos
-from dexdrummer.envs.task import SongTask
+from dexdrummer.envs.task import SongTask, pitch_meeting_head
 
 
 @dataclass(frozen=True)
@@ -33,8 +33,10 @@ class Stroke:
 
 
 def plan_stroke(task: SongTask, physics, hand: int, piece: str, lift: float = 0.12, press: float = 0.01,
-                pitch_deg: float = 25.0) -> Stroke:
-    """Arm poses with the real (settled) stick tip above and just below the piece's surface."""
+                pitch_deg: float = 25.0, head_pitch_deg: float | None = None) -> Stroke:
+    """Arm poses with the real (settled) stick tip above and just below the piece's surface, the
+    stick pitched ``pitch_deg`` below the horizontal or, given ``head_pitch_deg``, meeting the
+    piece's head at that angle."""
     m = physics.model.ptr
     d = mujoco.MjData(m)
     d.qpos[:] = task.settled.qpos
@@ -46,6 +48,8 @@ def plan_stroke(task: SongTask, physics, hand: int, piece: str, lift: float = 0.
     tip_site = int(task._grasp_tip_site[hand])
     point = np.asarray(layout.strike_point)
     normal = np.asarray(layout.normal)
+    if head_pitch_deg is not None:
+        pitch_deg = pitch_meeting_head(task.stick_forward(hand, point), normal, head_pitch_deg)
     axes = task.stick_pose_targets(hand, point, pitch_deg)
     # The tip site is the bead's centre: the bead's surface touches the head one radius earlier.
     rest = task.settled.qpos[task._arm_joint_qadr[hand]]

@@ -92,6 +92,18 @@ class PlanInputs:
     bases: np.ndarray  # (n_hands, 2): each arm's base in the horizontal plane
 
 
+def pitch_meeting_head(forward, normal, head_pitch_deg: float) -> float:
+    """The pitch (degrees below the horizontal, as ``SongTask.stick_pose_targets`` takes it) at
+    which a stick pointing along the horizontal ``forward`` meets a head of unit ``normal`` at
+    ``head_pitch_deg``. The full kit's toms tilt about 15 degrees toward the player, so a stick
+    pitched as over the flat snare meets them 10 degrees steeper."""
+    forward, normal = np.asarray(forward, float), np.asarray(normal, float)
+    # -axis . normal = sin(head pitch) for axis = cos(p) forward - sin(p) z, that is
+    # a sin(p) + b cos(p) = sin(head pitch) with a = z . normal and b = -forward . normal.
+    a, b = float(normal[2]), float(-forward @ normal)
+    return float(np.degrees(np.arcsin(np.sin(np.radians(head_pitch_deg)) / np.hypot(a, b)) - np.arctan2(b, a)))
+
+
 class SongTask(composer.Task):
     """Play a score on the kit with one or two arms."""
 
@@ -308,13 +320,17 @@ class SongTask(composer.Task):
             q_start[h] = q
         return q_start
 
+    def stick_forward(self, hand: int, tip_point) -> np.ndarray:
+        """The horizontal direction from a hand's arm base to ``tip_point``: where its stick points."""
+        base = np.array([0.0, (-1 if hand == 0 else 1) * self.cfg.arm_spacing / 2])
+        forward = np.r_[np.asarray(tip_point)[:2] - base, 0.0]
+        return forward / np.linalg.norm(forward)
+
     def stick_pose_targets(self, hand: int, tip_point, pitch_deg: float = START_PITCH_DEG) -> tuple[AxisTarget, ...]:
         """How a stick should point to strike at ``tip_point``: away from its arm's base and down
         by ``pitch_deg``, with the palm facing down and a little inward, as a drummer's does.
         For inverse kinematics on the grasp sites (``_grasp_tip_site`` is the position target)."""
-        base = np.array([0.0, (-1 if hand == 0 else 1) * self.cfg.arm_spacing / 2])
-        forward = np.r_[np.asarray(tip_point)[:2] - base, 0.0]
-        forward /= np.linalg.norm(forward)
+        forward = self.stick_forward(hand, tip_point)
         pitch = np.radians(pitch_deg)
         axis = np.cos(pitch) * forward - np.sin(pitch) * np.array([0.0, 0.0, 1.0])
         palm_down = np.array([0.0, 0.35 if hand == 0 else -0.35, -1.0])

@@ -134,7 +134,8 @@ def finger_nominal(task, physics, params) -> Nominal:
                               f"has {', '.join(pieces)}")
         if not pieces:
             continue
-        top[h] = plan_stroke(task, physics, h, pieces[0], lift=params.lift, press=0.0).q_top
+        top[h] = plan_stroke(task, physics, h, pieces[0], lift=params.lift, press=0.0,
+                             head_pitch_deg=params.head_pitch_deg).q_top
         times = np.array([hit.time_s for hit in mine])
         # The stroke's length read where the fingers are in it: ``lead_s`` ahead.
         intervals = stroke_intervals(t + params.lead_s, times, params.max_stroke_s)

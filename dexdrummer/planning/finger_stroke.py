@@ -44,6 +44,12 @@ class FingerStrokeParams:
     # s, a finger's own lead on top of lead_s (the back fingers moving ahead of the index, say)
     finger_lead_s: dict = field(default_factory=dict)
     lift: float = 0.025  # m: where the arm holds the settled grasp's tip above the piece
+    # degrees: the still stick's angle to the piece's head (None: pitched as the arm strokes' poses,
+    # 25 degrees below the horizontal, whatever the head's tilt)
+    head_pitch_deg: float | None = None
+    # The press profile's exponent: each finger presses s ** shape. Above 1 the press narrows about
+    # the strike and the stick waits longer near the top, a quicker downstroke from the same top.
+    shape: float = 1.0
     # The stroke for strikes fast_interval_s apart or closer (strike, top, lead_s, finger_lead_s;
     # what it leaves out is the slow stroke's); between fast_interval_s and slow_interval_s the
     # two are blended by the interval. Empty: one stroke at every tempo.
@@ -67,6 +73,11 @@ class FingerStrokeParams:
                 raise ValueError(f"finger stroke finger_lead_s: unknown finger {finger!r} (fingers: {', '.join(FINGERS)})")
             if not abs(float(lead)) <= MAX_FINGER_LEAD_S:
                 raise ValueError(f"finger stroke finger_lead_s.{finger} must be within +-{MAX_FINGER_LEAD_S} s, not {lead}")
+        if self.head_pitch_deg is not None and not 5.0 <= self.head_pitch_deg <= 60.0:
+            raise ValueError(f"finger stroke head_pitch_deg is the stick's angle to the head, within [5, 60] "
+                             f"degrees, not {self.head_pitch_deg}")
+        if not 0.5 <= self.shape <= 4.0:
+            raise ValueError(f"finger stroke shape is the press profile's exponent, within [0.5, 4], not {self.shape}")
         if not self.max_stroke_s > 0:
             raise ValueError(f"finger stroke max_stroke_s must be positive, not {self.max_stroke_s}")
         unknown = set(dict(self.fast)) - set(FAST_KEYS)
@@ -86,10 +97,11 @@ class FingerStrokeParams:
         fast = dict(self.fast)
         return replace(self, fast={}, strike=fast.get("strike", self.strike), top=fast.get("top", self.top),
                        lead_s=float(fast.get("lead_s", self.lead_s)),
-                       finger_lead_s=fast.get("finger_lead_s", self.finger_lead_s))
+                       finger_lead_s=fast.get("finger_lead_s", self.finger_lead_s),
+                       shape=float(fast.get("shape", self.shape)))
 
 
-FAST_KEYS = ("strike", "top", "lead_s", "finger_lead_s")
+FAST_KEYS = ("strike", "top", "lead_s", "finger_lead_s", "shape")
 
 
 def joint_weights(params: FingerStrokeParams) -> tuple[np.ndarray, np.ndarray]:
@@ -135,10 +147,11 @@ def score_profile(t: np.ndarray, hit_times: np.ndarray, max_stroke_s: float) -> 
 
 def finger_profiles(profile, t: np.ndarray, params: FingerStrokeParams) -> np.ndarray:
     """(len(t), 5) each finger's press at times ``t``: ``profile`` (times -> press) read ``lead_s``
-    and the finger's own ``finger_lead_s`` ahead."""
+    and the finger's own ``finger_lead_s`` ahead, raised to the stroke's ``shape``."""
     t = np.asarray(t, dtype=np.float64)
     leads = dict(params.finger_lead_s)
-    return np.stack([profile(t + params.lead_s + float(leads.get(f, 0.0))) for f in FINGERS], axis=1)
+    press = np.stack([profile(t + params.lead_s + float(leads.get(f, 0.0))) for f in FINGERS], axis=1)
+    return press if params.shape == 1.0 else np.clip(press, 0.0, 1.0) ** params.shape
 
 
 def finger_offsets(profile: np.ndarray, params: FingerStrokeParams) -> np.ndarray:

@@ -87,6 +87,27 @@ def test_a_finger_with_its_own_lead_presses_that_much_ahead_of_the_others():
                        finger_offsets(shared, same))
 
 
+def test_a_stroke_s_shape_narrows_the_press_about_the_strike():
+    """``shape`` raises every finger's press to a power: the strike and the top stay where they
+    are, and in between a shape above 1 presses less (a quicker downstroke from a longer top)."""
+    rate, t = 2.0, np.linspace(0.0, 1.0, 81)
+    press = lambda tt: periodic_profile(tt, rate)  # noqa: E731
+    plain = FingerStrokeParams(strike={"middle": 0.1}, top={"ring": -0.2}, lead_s=0.01)
+    narrow = FingerStrokeParams(strike={"middle": 0.1}, top={"ring": -0.2}, lead_s=0.01, shape=2.0)
+    s1, s2 = finger_profiles(press, t, plain), finger_profiles(press, t, narrow)
+    assert np.allclose(s2, s1 ** 2)
+    between = (s1 > 1e-6) & (s1 < 1 - 1e-6)
+    assert np.all(s2[between] < s1[between])
+    at = np.isclose(s1, 1.0) | np.isclose(s1, 0.0, atol=1e-12)
+    assert np.allclose(s2[at], s1[at], atol=1e-12)
+    # The fast form takes its own shape, or the slow one's where it names none.
+    both = FingerStrokeParams(shape=1.5, fast={"lead_s": 0.02})
+    assert both.fast_form().shape == 1.5
+    assert FingerStrokeParams(shape=1.5, fast={"shape": 1.0}).fast_form().shape == 1.0
+    # Rounding below zero at the top gives no NaN.
+    assert np.isfinite(finger_profiles(lambda tt: np.full_like(tt, -1e-17), t, narrow)).all()
+
+
 def test_the_stroke_length_changes_smoothly_from_one_tempo_to_the_next():
     hits = np.array([1.0, 1.5, 1.75, 2.0, 4.0])
     mids = np.array([0.75, 1.25, 1.625, 1.875, 3.0, 4.25])
@@ -137,6 +158,12 @@ def test_impossible_stroke_parameters_are_refused():
         FingerStrokeParams(top={"pinky": 0.1})
     with pytest.raises(ValueError, match="max_stroke_s"):
         FingerStrokeParams(max_stroke_s=0.0)
+    with pytest.raises(ValueError, match="shape"):
+        FingerStrokeParams(shape=0.0)
+    with pytest.raises(ValueError, match="head_pitch_deg"):
+        FingerStrokeParams(head_pitch_deg=90.0)
+    with pytest.raises(ValueError, match="fast.shape"):
+        FingerStrokeParams(fast={"shape": 9.0})
 
 
 def test_a_null_fast_form_leaves_one_stroke_at_every_tempo():
