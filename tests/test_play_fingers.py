@@ -15,7 +15,7 @@ def test_finger_strokes_play_the_exercise_with_a_still_arm(tmp_path):
     fingers = json.loads((tmp_path / "fingers" / "metrics.json").read_text())
     arm = json.loads((tmp_path / "arm" / "metrics.json").read_text())
     assert fingers["n_reference"] == 20 and fingers["f1"] >= 0.9 and fingers["stick_hold_ratio"] == 1.0
-    # The arm only holds its pose against the fingers' strokes: 0.10 of the arm-driven energy, measured
+    # The arm only holds its pose against the fingers' strokes: 0.09 of the arm-driven energy, measured
     # (issue 13 asks for a quarter at most).
     assert fingers["arm_energy"] <= 0.25 * arm["arm_energy"]
 
@@ -23,7 +23,7 @@ def test_finger_strokes_play_the_exercise_with_a_still_arm(tmp_path):
 @pytest.mark.slow
 def test_slow_finger_strokes_land_on_the_note(tmp_path):
     # exercise_120's strokes are 0.5 s apart, the slow form alone (exercise_240's the fast form):
-    # with a lead set on the fast form they hit 40 ms early (F1 0.9); measured 6 ms off, F1 1.0.
+    # with a lead set on the fast form they hit 40 ms early (F1 0.9); measured 17 ms off, F1 1.0.
     args = ["task=unimanual_exercise", "song=exercise_120", "planner.stroke=fingers", "video=false",
             "progress=false", f"out={tmp_path / 'run'}"]
     assert main(["play", *args]) == 0

@@ -36,13 +36,15 @@ flex_force: 1        # N m, the flexion servos' limit (stall 2.0)
 pad_torsion: 0.002   # m, the pads' torsional friction (GraspSpec.pad_torsion)
 pad_rolling: 0   # m, their rolling friction (GraspSpec.pad_rolling)
 # Finger strokes (planner.stroke=fingers, grasp-check mode=fingers) hold the same grip with back
-# fingers that ride the shaft: their contacts yield like a rubber pad touched lightly (4.3 ms, about
-# 0.005 mm per newton; at the arm strokes' stiffest, 0.002 mm/N, a light finger chatters on the
-# shaft, touching 2-3 ms in every 10), the ring is a soft spring (2.08 N m/rad) and the middle drives
-# the downstroke (43.6 N m/rad). With conf/planner/default.yaml's stroke the middle and ring touch
-# the shaft 42-64 % of a stroke, against 10-22 % on the arm strokes' settings (found by (1+4)-ES
-# runs: DEVELOPERS.md, "The back fingers on the shaft", "Servos for the stroke, a stroke for the
-# tempo" and "One grip, two holds").
+# fingers that ride the shaft: their contacts yield like a rubber pad touched lightly (8 ms, about
+# 0.017 mm per newton; at the arm strokes' stiffest, 0.002 mm/N, a light finger chatters on the
+# shaft, touching 2-3 ms in every 10; at 4.3 ms, 0.005 mm/N, the ring touched 0.43-0.45 of a 4 Hz
+# stroke, at 8 ms 0.50-0.52 with the same stroke, at 11 ms the stick drifted 5.9 mm), the ring is a
+# soft spring (2.08 N m/rad) and the middle drives the downstroke (43.6 N m/rad). With
+# conf/planner/default.yaml's stroke the middle and ring touch the shaft 55-76 % of a stroke,
+# against 10-22 % on the arm strokes' settings (found by (1+4)-ES and CMA-ES runs: DEVELOPERS.md,
+# "The back fingers on the shaft", "Servos for the stroke, a stroke for the tempo", "One grip, two
+# holds" and "A steeper press, and the stick meeting the head as over the snare").
 finger_stroke:       # GraspSpec.finger_stroke; arm strokes keep the above
   squeeze_torque: [0.3, 0.3, 0.309, 0.393, 0.15]
   flex_kp: [20, 20, 43.6, 2.08, 40]   # the ring a spring that follows the shaft

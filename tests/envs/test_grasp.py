@@ -67,12 +67,12 @@ def test_finger_strokes_strike_with_the_arm_still(unimanual_cfg):
                       "impact_speed_mean", "hold_ratio", "max_drift_mm", "finger_contact_fraction"}
     assert r.cycles == 8
     # The fingers alone swing the tip a drummer's finger stroke onto the head (measured 7 of 8 cycles
-    # one hit, 0.49 m/s, 35.6 mm; the first cycle sets the stroke in).
+    # one hit, 0.76 m/s, 33.8 mm; the first cycle sets the stroke in).
     assert r.single_hit_cycles >= 6 and r.impact_speed_mean > 0.35 and r.tip_peak_to_peak_mm > 30.0
     assert r.hold_ratio == 1.0
     assert set(r.finger_contact_fraction) == {"thumb", "index", "middle", "ring", "little"}
     fraction = r.finger_contact_fraction
-    assert fraction["thumb"] > 0.9 and fraction["index"] > 0.8 and fraction["middle"] > 0.4  # measured 0.70
+    assert fraction["thumb"] > 0.9 and fraction["index"] > 0.8 and fraction["middle"] > 0.4  # measured 0.75
 
 
 def test_the_grip_file_sets_the_pads_torsion_and_a_free_pivot_lets_the_fingers_turn_the_stick(
@@ -222,7 +222,7 @@ def test_the_grips_finger_stroke_settings_keep_the_back_fingers_on_the_shaft(uni
     for s, f in zip(stiff, follow):
         # measured 6 of 6 and 11 of 12 cycles with one hit
         assert f.hold_ratio == 1.0 and f.single_hit_cycles >= 0.75 * f.cycles and f.tip_peak_to_peak_mm > 30.0
-        # measured middle / ring 0.68 / 0.51 at 2 Hz and 0.67 / 0.45 at 4 Hz, against 0.23 / 0.19 and 0.16 / 0.12
+        # measured middle / ring 0.78 / 0.49 at 2 Hz and 0.74 / 0.47 at 4 Hz, against 0.23 / 0.19 and 0.16 / 0.12
         for finger in ("middle", "ring"):
             assert f.finger_contact_fraction[finger] > 0.4
             assert f.finger_contact_fraction[finger] > 2 * s.finger_contact_fraction[finger]
