@@ -11,7 +11,7 @@ tip-up for the upstroke. Which finger does which
 depends on where it meets the shaft, so the offsets belong to a grip
 (``conf/planner/default.yaml`` has those of the default grip, ``conf/grasps/five_finger.yaml``, held
 with its ``finger_stroke`` settings). A stroke may
-also have a ``fast`` form (its own offsets and leads) for strokes ``fast_interval_s`` apart or
+also have a ``fast`` form (its own offsets, leads and press shape) for strokes ``fast_interval_s`` apart or
 closer, blended into the slow form up to ``slow_interval_s``, as a drummer's strokes change with
 the tempo. The offsets are added to the grasp's settled finger targets. No composer imports: the
 stage applies them.
@@ -50,8 +50,8 @@ class FingerStrokeParams:
     # The press profile's exponent: each finger presses s ** shape. Above 1 the press narrows about
     # the strike and the stick waits longer near the top, a quicker downstroke from the same top.
     shape: float = 1.0
-    # The stroke for strikes fast_interval_s apart or closer (strike, top, lead_s, finger_lead_s;
-    # what it leaves out is the slow stroke's); between fast_interval_s and slow_interval_s the
+    # The stroke for strikes fast_interval_s apart or closer (strike, top, lead_s, finger_lead_s,
+    # shape; what it leaves out is the slow stroke's); between fast_interval_s and slow_interval_s the
     # two are blended by the interval. Empty: one stroke at every tempo.
     fast: dict = field(default_factory=dict)
     fast_interval_s: float = 0.25
