@@ -67,74 +67,77 @@ planner:
     strike:
       thumb: 0.0
       index:
-      - 0.076
-      - -0.082
-      - 0.067
+      - 0.064
+      - -0.0655
+      - 0.003
       middle:
-      - 0.087
-      - 0.131
-      - 0.172
+      - 0.0541
+      - 0.1772
+      - 0.2009
       ring:
-      - 0.16
-      - 0.084
-      - 0.016
+      - 0.1836
+      - 0.0278
+      - -0.0345
       little: 0.0
     top:
       thumb: 0.0
       index:
-      - 0.049
-      - -0.044
-      - 0.109
+      - -0.0183
+      - -0.0068
+      - 0.128
       middle:
-      - -0.02
-      - 0.004
-      - 0.028
+      - -0.0396
+      - 0.0369
+      - 0.0098
       ring:
-      - -0.234
-      - -0.199
-      - -0.142
+      - -0.2218
+      - -0.2514
+      - -0.2609
       little: 0.0
+    shape: 1.382
     max_stroke_s: 0.5
-    lead_s: -0.06
+    lead_s: -0.0677
     finger_lead_s:
-      middle: 0.003
-      ring: 0.016
+      middle: -0.0032
+      ring: 0.0192
     lift: 0.023
+    head_pitch_deg: 30.0
     fast:
       strike:
         thumb: 0.0
         index:
-        - 0.109
-        - -0.171
-        - 0.057
+        - 0.1458
+        - -0.1571
+        - 0.0754
         middle:
-        - 0.021
-        - 0.122
-        - 0.236
+        - 0.0459
+        - 0.1121
+        - 0.2481
         ring:
-        - 0.16
-        - 0.181
-        - -0.08
+        - 0.1246
+        - 0.192
+        - -0.0908
         little: 0.0
       top:
         thumb: 0.0
         index:
-        - 0.046
-        - -0.11
-        - 0.137
+        - 0.0643
+        - -0.0968
+        - 0.1477
         middle:
-        - -0.047
-        - 0.022
-        - 0.09
+        - -0.0341
+        - -0.002
+        - 0.1217
         ring:
-        - -0.068
-        - -0.342
-        - -0.119
+        - -0.0559
+        - -0.3358
+        - -0.1046
         little: 0.0
-      lead_s: -0.019
+      shape: 1.119
+      lead_s: -0.0201
       finger_lead_s:
-        middle: -0.01
-        ring: 0.0
+        middle: -0.0187
+        ring: 0.003
     fast_interval_s: 0.25
     slow_interval_s: 0.5
 reward:
@@ -238,14 +241,14 @@ wandb:
   - seed=1
   - ablation=finger_vs_arm
   - scale=cpu
-  id: bea2b303efb2c6ab
+  id: b503b3b38c7cc2af
   resume: allow
   reinit: finish_previous
 ablation: finger_vs_arm
 resume: null
 checkpoint: null
 seed: 1
-out: /work/exp/s19/fva/+condition=finger_no_curriculum,seed=1,song=exercise_60
+out: /work/exp/s20/fva/finger_vs_arm/+condition=finger_no_curriculum,seed=1,song=exercise_60
 conditions:
   finger:
     drive: finger

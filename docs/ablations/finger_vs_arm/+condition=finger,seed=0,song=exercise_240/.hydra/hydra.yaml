@@ -2,7 +2,7 @@ hydra:
   run:
     dir: outputs/${now:%Y-%m-%d}/${now:%H-%M-%S}
   sweep:
-    dir: /work/exp/s19/fva
+    dir: /work/exp/s20/fva/finger_vs_arm
     subdir: ${hydra.job.override_dirname}
   launcher:
     _target_: hydra_plugins.hydra_joblib_launcher.joblib_launcher.JoblibLauncher
@@ -120,13 +120,13 @@ hydra:
   env: {}
   mode: MULTIRUN
   searchpath:
-  - file:///work/sweepsrc/conf
+  - file:///work/exp/s20/sweepclone/conf
   callbacks: {}
   output_subdir: .hydra
   overrides:
     hydra:
-    - hydra.searchpath=[file:///work/sweepsrc/conf]
-    - hydra.sweep.dir=/work/exp/s19/fva
+    - hydra.searchpath=[file:///work/exp/s20/sweepclone/conf]
+    - hydra.sweep.dir=/work/exp/s20/fva/finger_vs_arm
     - hydra.sweep.subdir=${hydra.job.override_dirname}
     - hydra.job.chdir=false
     - hydra.job.config.override_dirname.exclude_keys=[out,progress,hydra.launcher.n_jobs,scale/finger_vs_arm]
@@ -159,7 +159,7 @@ hydra:
   runtime:
     version: 1.3.8
     version_base: '1.3'
-    cwd: /work/sweepsrc
+    cwd: /work/exp/s20
     config_sources:
     - path: hydra.conf
       schema: pkg
@@ -167,16 +167,16 @@ hydra:
     - path: dexdrummer
       schema: pkg
       provider: main
-    - path: /work/sweepsrc/sweeps
+    - path: /work/exp/s20/sweepclone/sweeps
       schema: file
       provider: command-line
-    - path: /work/sweepsrc/conf
+    - path: /work/exp/s20/sweepclone/conf
       schema: file
       provider: hydra.searchpath in command-line
     - path: ''
       schema: structured
       provider: schema
-    output_dir: /work/exp/s19/fva/+condition=finger,seed=0,song=exercise_240
+    output_dir: /work/exp/s20/fva/finger_vs_arm/+condition=finger,seed=0,song=exercise_240
     choices:
       scale/finger_vs_arm: cpu
       preset: cpu
