@@ -22,6 +22,7 @@ from dexdrummer.envs.models.panda import KV as PANDA_KV
 
 SERVO_LAG_S = float(np.median(PANDA_KV / PANDA_KP))  # 0.1 s: the first-order lag of the arm servos
 from dexdrummer.envs.task import SongTask, pitch_meeting_head
+from dexdrummer.planning.primitives import stick_direction
 
 
 @dataclass(frozen=True)
@@ -49,7 +50,8 @@ def plan_stroke(task: SongTask, physics, hand: int, piece: str, lift: float = 0.
     point = np.asarray(layout.strike_point)
     normal = np.asarray(layout.normal)
     if head_pitch_deg is not None:
-        pitch_deg = pitch_meeting_head(task.stick_forward(hand, point), normal, head_pitch_deg)
+        forward = stick_direction(point, task.arm_base_xy(hand), 0.0)  # horizontal
+        pitch_deg = pitch_meeting_head(forward, normal, head_pitch_deg)
     axes = task.stick_pose_targets(hand, point, pitch_deg)
     # The tip site is the bead's centre: the bead's surface touches the head one radius earlier.
     rest = task.settled.qpos[task._arm_joint_qadr[hand]]

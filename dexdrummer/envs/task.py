@@ -31,7 +31,7 @@ from dexdrummer.kit import PIECE_INDEX, PIECES, get_mapping, load_kit_layout
 from dexdrummer.music.library import resolve_song
 from dexdrummer.music.score import Hit, Score, ScoreError
 from dexdrummer.planning.hands import HandAssignment, assign_hands, assign_one_hand
-from dexdrummer.planning.primitives import kit_surfaces, move_climb, stick_plan, unshared_pieces
+from dexdrummer.planning.primitives import kit_surfaces, move_climb, stick_direction, stick_plan, unshared_pieces
 from dexdrummer.planning.types import StickPlan
 
 log = logging.getLogger(__name__)
@@ -320,19 +320,15 @@ class SongTask(composer.Task):
             q_start[h] = q
         return q_start
 
-    def stick_forward(self, hand: int, tip_point) -> np.ndarray:
-        """The horizontal direction from a hand's arm base to ``tip_point``: where its stick points."""
-        base = np.array([0.0, (-1 if hand == 0 else 1) * self.cfg.arm_spacing / 2])
-        forward = np.r_[np.asarray(tip_point)[:2] - base, 0.0]
-        return forward / np.linalg.norm(forward)
+    def arm_base_xy(self, hand: int) -> np.ndarray:
+        """(2,) where a hand's arm stands in the horizontal plane (the right arm at negative y)."""
+        return np.array([0.0, (-1 if hand == 0 else 1) * self.cfg.arm_spacing / 2])
 
     def stick_pose_targets(self, hand: int, tip_point, pitch_deg: float = START_PITCH_DEG) -> tuple[AxisTarget, ...]:
         """How a stick should point to strike at ``tip_point``: away from its arm's base and down
         by ``pitch_deg``, with the palm facing down and a little inward, as a drummer's does.
         For inverse kinematics on the grasp sites (``_grasp_tip_site`` is the position target)."""
-        forward = self.stick_forward(hand, tip_point)
-        pitch = np.radians(pitch_deg)
-        axis = np.cos(pitch) * forward - np.sin(pitch) * np.array([0.0, 0.0, 1.0])
+        axis = stick_direction(np.asarray(tip_point, float), self.arm_base_xy(hand), np.radians(pitch_deg))
         palm_down = np.array([0.0, 0.35 if hand == 0 else -0.35, -1.0])
         return (AxisTarget(int(self._grasp_fulcrum_site[hand]), axis, 0.5, to_site=int(self._grasp_tip_site[hand])),
                 AxisTarget(int(self._palm_site[hand]), palm_down, 0.15, axis=0))
@@ -568,7 +564,7 @@ class SongTask(composer.Task):
 
         points = {p: tuple(np.asarray(self.layout.pieces[p].strike_point) + aim(p) * np.asarray(self.layout.pieces[p].normal))
                   for p in self.layout.piece_names}
-        bases = np.array([[0.0, (-1 if h == 0 else 1) * self.cfg.arm_spacing / 2] for h in range(self.n_hands)])
+        bases = np.array([self.arm_base_xy(h) for h in range(self.n_hands)])
         return PlanInputs(points, physics.data.site_xpos[self._tip_site].copy(), kit_surfaces(self.layout), bases)
 
     def plan_hands(self, inputs: PlanInputs) -> HandAssignment:
