@@ -14,6 +14,7 @@ EGL_PACKAGES := libegl1 libegl-mesa0 libgl1-mesa-dri
 # The sound of a performance (played.wav, video.mp4's track): FluidSynth and a small GM soundfont.
 # Without recommends: fluidsynth recommends qt6 and a desktop's audio stack, none of it needed here.
 AUDIO_PACKAGES := fluidsynth timgm6mb-soundfont
+BROWSER_PACKAGES := chromium
 
 .PHONY: install demo test test-fast sysdeps clean
 
@@ -29,7 +30,8 @@ $(STAMP): pyproject.toml | $(BIN)/python
 	touch $(STAMP)
 
 # Offscreen rendering (MUJOCO_GL=egl) needs Mesa's EGL, a performance's sound FluidSynth and a GM
-# soundfont. Each is installed when missing and we are root; otherwise one line says what to install.
+# soundfont, the test of report.html a headless Chromium. Each is installed when missing and we
+# are root; otherwise one line says what to install.
 sysdeps:
 	@if ! ldconfig -p 2>/dev/null | grep -q libEGL_mesa; then \
 	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
@@ -47,6 +49,15 @@ sysdeps:
 	     (apt-get update -qq >/dev/null 2>&1 && apt-get install -y -qq --no-install-recommends $(AUDIO_PACKAGES) >/dev/null)); \
 	  else \
 	    echo "warning: the sound of performances needs $(AUDIO_PACKAGES) (install them as root); videos stay silent"; \
+	  fi; \
+	fi
+	@if ! command -v chromium >/dev/null && ! command -v chromium-browser >/dev/null; then \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+	    echo "installing $(BROWSER_PACKAGES) for the test that opens report.html in a headless browser"; \
+	    (apt-get install -y -qq --no-install-recommends $(BROWSER_PACKAGES) >/dev/null 2>&1 || \
+	     (apt-get update -qq >/dev/null 2>&1 && apt-get install -y -qq --no-install-recommends $(BROWSER_PACKAGES) >/dev/null)); \
+	  else \
+	    echo "warning: the test of report.html needs $(BROWSER_PACKAGES) (install it as root); that test fails without it"; \
 	  fi; \
 	fi
 

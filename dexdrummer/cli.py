@@ -483,7 +483,8 @@ def _cmd_report(args: argparse.Namespace) -> int:
     from dexdrummer.report import write_report
 
     own = dict(o.split("=", 1) for o in args.overrides if "=" in o)
-    print(f"wrote {write_report(args.sweep_dir, own.get('out'), own.get('group'))}")
+    print(f"wrote {write_report(args.sweep_dir, own.get('out'), own.get('group'), video=own.get('video'))} "
+          "and report.html beside it")
     return 0
 
 
@@ -590,7 +591,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
 
     p = add("report", _cmd_report, "the tables and figures of a sweep from its run directories, or of "
-                                   "wandb:ENTITY/PROJECT's runs ([out=DIR] [group=G])")
+                                   "wandb:ENTITY/PROJECT's runs, as report.md and one self-contained report.html "
+                                   "([out=DIR] [group=G] [video=PATH])")
     p.add_argument("sweep_dir")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
 

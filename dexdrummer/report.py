@@ -6,7 +6,8 @@ with ``wandb:ENTITY/PROJECT`` the runs of a wandb project, and writes
 pooled: mean and spread), the reactive-over-fixed ratio of mean F1 per difficulty when the grasp
 was swept (the paper's Fig. 5 figure: 1.87x Easy, 1.22x Hard), the paper's figures whose grid is
 present (``fig_grasp.png``, ``fig_finger_vs_arm.png``, ``fig_arm_control.png``: ``dexdrummer.figures``)
-with a table of the paper's numbers beside ours, and ``learning_curves.png``.
+with a table of the paper's numbers beside ours, and ``learning_curves.png``; and all of it, with a
+performance's video and sound, in one self-contained ``report.html`` (``dexdrummer.report_html``).
 Conditions of the grid with no finished run are listed, never dropped.
 """
 
@@ -150,9 +151,15 @@ def _fmt(values) -> str:
 SWEPT = ("task", "song", "grasp", "drive", "control", "condition")
 
 
-def write_report(source: str | Path, out: str | Path | None = None, group: str | None = None, api=None) -> Path:
+def write_report(source: str | Path, out: str | Path | None = None, group: str | None = None, api=None,
+                 video: str | Path | None = None) -> Path:
     """The report of a sweep directory, or of a wandb project's runs (``wandb:ENTITY/PROJECT``;
-    ``out`` is then required and the swept keys are those that vary across the runs)."""
+    ``out`` is then required and the swept keys are those that vary across the runs). ``video``:
+    the performance ``report.html`` embeds, instead of the best run's last evaluation video."""
+    from dexdrummer import report_html
+
+    if video is not None and not Path(video).is_file():
+        raise ReportError(f"video={video}: no such file")
     if str(source).startswith("wandb:"):
         if out is None:
             raise ReportError("a report of wandb runs needs out=DIR")
@@ -174,6 +181,7 @@ def write_report(source: str | Path, out: str | Path | None = None, group: str |
             log.warning("%s: none of its %d runs has an evaluation: the tables will be empty", sweep_dir, len(rows))
         keys = [k for k in grid if k != "seed"] or ["song"]
         out = out or sweep_dir / "report"
+        video = video or report_html.find_video(sweep_dir, rows)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
 
@@ -185,9 +193,9 @@ def write_report(source: str | Path, out: str | Path | None = None, group: str |
         writer.writerows(rows)
 
     done = [r for r in rows if r["f1"] is not None]
-    lines = [f"# Report: {name}", "", f"{len(rows)} runs ({sum(r['status'] == 'done' for r in rows)} done, "
-             f"{sum(r['status'] == 'failed' for r in rows)} failed); one row per run in `summary.csv`.", "",
-             "| " + " | ".join(keys) + " | runs | F1 | hold | tip error (m) | arm energy |",
+    lead = (f"{len(rows)} runs ({sum(r['status'] == 'done' for r in rows)} done, "
+            f"{sum(r['status'] == 'failed' for r in rows)} failed); one row per run in `summary.csv`.")
+    lines = ["| " + " | ".join(keys) + " | runs | F1 | hold | tip error (m) | arm energy |",
              "|" + "---|" * (len(keys) + 5)]
     groups: dict[tuple, list[dict]] = {}
     for r in done:
@@ -213,17 +221,22 @@ def write_report(source: str | Path, out: str | Path | None = None, group: str |
             text = error.read_text(errors="replace").splitlines() if error.is_file() else []
             first = text[0] if text else "(see the run)"
             lines.append(f"- failed: `{r['run']}`: {first}")
-    lines += ["", *_figures(done, keys, out)]
-    if _curves_png(groups, out / "learning_curves.png"):
-        lines += ["", "![Learning curves](learning_curves.png)"]
+    figure_lines, paper_lines = _figures(done, keys, out)
+    curves = ["![Learning curves](learning_curves.png)"] if _curves_png(groups, out / "learning_curves.png") else []
     path = out / "report.md"
-    path.write_text("\n".join(lines) + "\n")
+    markdown = [f"# Report: {name}", "", lead, "", *lines, "", *figure_lines, *paper_lines, *([""] + curves if curves else [])]
+    path.write_text("\n".join(markdown) + "\n")
+    # The page puts the paper's numbers first, then the video, the figures and the table per condition.
+    report_html.write_html(out / "report.html", f"DexDrummer report: {name}", [lead],
+                           [("The paper's numbers beside ours", paper_lines[2:]), ("Figures", figure_lines + curves),
+                            ("Per condition (seeds pooled)", lines)], Path(video) if video else None)
     _log_to_wandb(out)
     return path
 
 
-def _figures(done: list[dict], keys: list[str], out: Path) -> list[str]:
-    """The paper's figures whose ablation has finished runs here, and its numbers beside ours."""
+def _figures(done: list[dict], keys: list[str], out: Path) -> tuple[list[str], list[str]]:
+    """The paper's figures whose ablation has finished runs here (markdown lines), and its numbers
+    beside ours (a heading and a table)."""
     from dexdrummer import figures
 
     grasp, finger, control = (figures.grasp_rows(done, keys), figures.finger_rows(done, keys),
@@ -236,9 +249,7 @@ def _figures(done: list[dict], keys: list[str], out: Path) -> list[str]:
         (out / file).unlink(missing_ok=True)  # a figure whose runs are gone must not linger
         if draw(rows, out / file):
             lines += [f"![{title}]({file})", ""]
-    if grasp or finger or control:
-        lines += figures.paper_table(grasp, finger, control)
-    return lines
+    return lines, figures.paper_table(grasp, finger, control) if grasp or finger or control else []
 
 
 FIGURES = ("fig_grasp.png", "fig_finger_vs_arm.png", "fig_arm_control.png", "learning_curves.png")
