@@ -224,7 +224,8 @@ def write_report(source: str | Path, out: str | Path | None = None, group: str |
     figure_lines, paper_lines = _figures(done, keys, out)
     curves = ["![Learning curves](learning_curves.png)"] if _curves_png(groups, out / "learning_curves.png") else []
     path = out / "report.md"
-    markdown = [f"# Report: {name}", "", lead, "", *lines, "", *figure_lines, *paper_lines, *([""] + curves if curves else [])]
+    markdown = [f"# Report: {name}", "", lead, "", *lines, "", *figure_lines, *paper_lines,
+                *([""] + curves if curves else [])]
     path.write_text("\n".join(markdown) + "\n")
     # The page puts the paper's numbers first, then the video, the figures and the table per condition.
     report_html.write_html(out / "report.html", f"DexDrummer report: {name}", [lead],

@@ -164,12 +164,12 @@ def _video(video: Path | None, base: Path) -> str:
     sound = has_sound(video)
     data = base64.b64encode(video.read_bytes()).decode("ascii")
     try:  # a run's video by its place in the sweep, another as it was given
-        name = str(video.resolve().relative_to(base.resolve().parent))
+        name = f"<code>{html.escape(str(video.resolve().relative_to(base.resolve().parent)))}</code>"
     except ValueError:
-        name = str(video)
+        name = f"<code>{html.escape(str(video))}</code>, given as <code>video=</code> (not one of these runs)"
     note = "with its sound" if sound else "silent: no sound track (FluidSynth missing when it was recorded?)"
     return (f'<video controls preload="auto" src="data:video/mp4;base64,{data}"></video>'
-            f'<p class="note">{html.escape(name)} ({video.stat().st_size / 1e6:.1f} MB), {note}.</p>')
+            f'<p class="note">{name}, {video.stat().st_size / 1e6:.1f} MB, {note}.</p>')
 
 
 def write_html(path: Path, title: str, lead: list[str], sections: list[tuple[str, list[str]]],

@@ -77,7 +77,7 @@ def test_the_page_is_self_contained_and_holds_the_papers_numbers(report):
     assert len(sources) == 3 and all(s.startswith(("data:image/png;base64,", "data:video/mp4;base64,"))
                                      for s in sources)  # two figures and the video, nothing outside the file
     assert "<td>arm control</td><td>scratch</td><td>F1</td><td class=\"num\">0.5</td>" in page
-    assert "c_residual_0/eval/step_1000.mp4" in page and "with its sound" in page
+    assert "<code>c_residual_0/eval/step_1000.mp4</code>" in page and "with its sound" in page
 
 
 def test_without_a_video_the_page_says_so(tmp_path):
