@@ -39,9 +39,10 @@ def play(cfg) -> dict:
     """The whole job for a composed config; returns the metrics."""
     from omegaconf import OmegaConf
 
+    from dexdrummer.envs.nominal import nominal_for, nominal_loop
     from dexdrummer.envs.torchrl_env import make_env, task_config_from
     from dexdrummer.performance import media_settings, perform, performance_metrics, run_dir, write_performance
-    from dexdrummer.planning.actions import nominal_for, nominal_loop, planner_settings
+    from dexdrummer.planning.actions import planner_settings
 
     task_cfg = task_config_from(cfg)
     planner = planner_settings(cfg)  # a bad planner, video or audio config fails here, before anything is written

@@ -244,7 +244,8 @@ def test_the_drummer_view_shows_both_stick_tips_at_every_hit_of_the_demo_song():
 
     from dexdrummer.config import compose
     from dexdrummer.envs.torchrl_env import make_env, task_config_from
-    from dexdrummer.planning.actions import arm_costs, arm_plan_for, open_loop
+    from dexdrummer.envs.nominal import arm_plan_for, open_loop
+    from dexdrummer.planning.actions import arm_costs
 
     cfg = compose([])
     env = make_env(task_config_from(cfg), seed=0)

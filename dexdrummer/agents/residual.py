@@ -153,7 +153,7 @@ def residual_for(env, control: str = "residual", arm_scale: float = 0.1, scratch
 
 def _residual_arrays(stage, control: str, planner):
     """A stage's (nominal, start, hand targets or None, arm range, hand range or None)."""
-    from dexdrummer.planning.actions import nominal_for
+    from dexdrummer.envs.nominal import nominal_for
 
     task, physics = stage.task, stage.physics
     s = task.settled

@@ -16,8 +16,9 @@ def run(overrides: list[str]) -> dict:
     import torch
 
     from dexdrummer.config import compose
+    from dexdrummer.envs.nominal import arm_plan_for
     from dexdrummer.envs.torchrl_env import make_env, task_config_from
-    from dexdrummer.planning.actions import arm_costs, arm_plan_for
+    from dexdrummer.planning.actions import arm_costs
 
     torch.set_num_threads(1)
     result = {}

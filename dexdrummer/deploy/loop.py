@@ -97,7 +97,7 @@ class DeployStage:
         import mujoco
 
         from dexdrummer.envs.composer_env import make_composer_env
-        from dexdrummer.planning.actions import nominal_for
+        from dexdrummer.envs.nominal import nominal_for
 
         self.env = make_composer_env(task_cfg, seed=seed)
         self.env.reset()  # settles the grasp, plans the stick

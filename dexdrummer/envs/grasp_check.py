@@ -135,7 +135,8 @@ def check_finger_strokes(cfg: TaskConfig, rates_hz=(2.0, 4.0), duration_s: float
     finger targets. Needs the reactive grasp (the fixed grasp has no finger actions). Any other
     hand holds its starting pose. The hands hold the grip with its finger strokes' settings
     (``GraspSpec.for_stroke``)."""
-    from dexdrummer.envs.models.dg5f import FINGER_NAMES
+    from dexdrummer.config import ConfigError
+    from dexdrummer.envs.models.dg5f import FINGER_NAMES, STROKE_FINGERS
     from dexdrummer.planning.finger_stroke import periodic_profile, stroke_offsets
 
     if cfg.grasp_mode != "reactive":
@@ -145,6 +146,10 @@ def check_finger_strokes(cfg: TaskConfig, rates_hz=(2.0, 4.0), duration_s: float
         from dexdrummer.planning.actions import finger_params
 
         stroke = finger_params(compose([]))
+    try:  # the offsets this hand's fingers can take
+        STROKE_FINGERS.check(stroke)
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
     lift = stroke.lift if lift is None else lift  # the settled grasp's tip above the head
     reports = []
     run = replace(cfg, stroke="fingers", terminate_on_drop=False, lead_in_s=0.0, tail_s=0.0)
@@ -175,7 +180,8 @@ def check_finger_strokes(cfg: TaskConfig, rates_hz=(2.0, 4.0), duration_s: float
                 # The stroke starts at the top: a quarter period before the first strike.
                 t = (k - n_ramp + 1) * run.control_timestep + 0.5 / rate
                 fingers = task.settled.hand_targets.copy()
-                fingers[hand] += stroke_offsets(lambda tt: periodic_profile(tt, rate), np.array([t]), stroke, 1.0 / rate)[0]
+                fingers[hand] += stroke_offsets(lambda tt: periodic_profile(tt, rate), np.array([t]), stroke, 1.0 / rate,
+                                                 STROKE_FINGERS)[0]
                 action[:, 7:] = task.normalise_hand(fingers)
             env.step(action.reshape(-1))
             if record is not None:

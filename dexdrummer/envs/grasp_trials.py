@@ -142,7 +142,8 @@ def run_trials(model: GripModel, candidate: Candidate, squeeze: dict | None = No
     targets = settle(model, spec)
     # The stroke's offsets without its leads (lead_s, finger_lead_s): the shipped grip was ranked so.
     drift_f, held_f, tip, touch = _stroke(
-        model, targets, duration_s, fingers=lambda t: finger_offsets(periodic_profile(np.array([t]), rate_hz), stroke)[0])
+        model, targets, duration_s, fingers=lambda t: finger_offsets(periodic_profile(np.array([t]), rate_hz), stroke,
+                                                         dg5f.STROKE_FINGERS)[0])
     tail = slice(len(tip) // 4, None)  # after the first strokes have set in
     fraction = {name: round(float(np.mean([name in s for s in touch])), 3) for name in dg5f.FINGER_NAMES.values()}
     return TrialResult(settle_move_mm=round(settle_move, 2), settled_fingers=settled,

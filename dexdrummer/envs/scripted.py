@@ -15,12 +15,9 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from dexdrummer.description.panda import SERVO_LAG_S  # noqa: F401  (the arm servos' lag, long imported from here)
 from dexdrummer.envs.ik import solve_site_ik
 from dexdrummer.envs.models.drumstick import BEAD_RADIUS
-from dexdrummer.envs.models.panda import KP as PANDA_KP
-from dexdrummer.envs.models.panda import KV as PANDA_KV
-
-SERVO_LAG_S = float(np.median(PANDA_KV / PANDA_KP))  # 0.1 s: the first-order lag of the arm servos
 from dexdrummer.envs.task import SongTask, pitch_meeting_head
 from dexdrummer.planning.primitives import stick_direction
 

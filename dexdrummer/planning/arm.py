@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from dexdrummer.envs.models.panda import DQ_MAX, Q_MAX, Q_MIN
+from dexdrummer.description.panda import DQ_MAX, Q_MAX, Q_MIN
 from dexdrummer.errors import DexDrummerError
 from dexdrummer.planning.kinematics import flange_pose_sx
 from dexdrummer.planning.types import StickPlan

@@ -13,23 +13,48 @@ depends on where it meets the shaft, so the offsets belong to a grip
 with its ``finger_stroke`` settings). A stroke may
 also have a ``fast`` form (its own offsets, leads and press shape) for strokes ``fast_interval_s`` apart or
 closer, blended into the slow form up to ``slow_interval_s``, as a drummer's strokes change with
-the tempo. The offsets are added to the grasp's settled finger targets. No composer imports: the
-stage applies them.
+the tempo. The offsets are added to the grasp's settled finger targets. Where each finger's joints
+sit in the hand's joint order is the caller's ``FingerJoints`` (a hand model's data). No composer
+imports: the stage applies them.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from typing import Mapping
 
 import numpy as np
 
-FINGERS = ("thumb", "index", "middle", "ring", "little")
-# Each finger's flexion joints in the DG-5F's joint order (dg5f.JOINT_NAMES): the thumb's 1_3 and
-# 1_4, the _2, _3 and _4 of the others.
-FLEXION = {"thumb": (2, 3), "index": (5, 6, 7), "middle": (9, 10, 11), "ring": (13, 14, 15), "little": (17, 18, 19)}
-N_HAND_JOINTS = 20
-FINGER_OF_JOINT = np.arange(N_HAND_JOINTS) // 4  # each joint's finger (0 thumb .. 4 little): four joints a finger
+FINGERS = ("thumb", "index", "middle", "ring", "little")  # the names a stroke's settings may use
 MAX_FINGER_LEAD_S = 0.1
+
+
+@dataclass(frozen=True)
+class FingerJoints:
+    """Where a hand's fingers sit in its joint order (the hand model's joint names): plain data
+    the caller passes, so the strokes need no hand model."""
+
+    flexion: Mapping[str, tuple[int, ...]]  # each finger's flexion joints, proximal first
+    finger_of_joint: tuple[int, ...]  # each joint's finger, an index into ``FINGERS``
+
+    @property
+    def n_joints(self) -> int:
+        return len(self.finger_of_joint)
+
+    def check(self, params: "FingerStrokeParams") -> None:
+        """A ValueError unless ``params`` (and its fast form) names only fingers of this hand,
+        each with one offset or one per flexion joint."""
+        forms = [("", params)] + ([("fast.", params.fast_form())] if params.fast else [])
+        for prefix, form in forms:
+            for side in ("strike", "top"):
+                for finger, rad in dict(getattr(form, side)).items():
+                    n = len(self.flexion.get(finger, ()))
+                    if n == 0:
+                        raise ValueError(f"finger stroke {prefix}{side}: this hand has no {finger} finger "
+                                         f"(it has {', '.join(self.flexion)})")
+                    if np.atleast_1d(np.asarray(rad, dtype=np.float64)).size not in (1, n):
+                        raise ValueError(f"finger stroke {prefix}{side}.{finger}: one offset or one per flexion "
+                                         f"joint ({n}), not {rad}")
 
 
 @dataclass(frozen=True)
@@ -63,9 +88,10 @@ class FingerStrokeParams:
                 if finger not in FINGERS:
                     raise ValueError(f"finger stroke {side}: unknown finger {finger!r} (fingers: {', '.join(FINGERS)})")
                 per_joint = np.atleast_1d(np.asarray(rad, dtype=np.float64))
-                if per_joint.ndim != 1 or len(per_joint) not in (1, len(FLEXION[finger])):
-                    raise ValueError(f"finger stroke {side}.{finger}: one offset or one per flexion joint "
-                                     f"({len(FLEXION[finger])}), not {rad}")
+                # How many a finger has is the hand's (FingerJoints.check): here one or a list.
+                if per_joint.ndim != 1:
+                    raise ValueError(f"finger stroke {side}.{finger}: one offset or one per flexion joint, "
+                                     f"not {rad}")
                 if not np.all(np.abs(per_joint) <= 1.0):
                     raise ValueError(f"finger stroke {side}.{finger} must be within +-1 rad, not {rad}")
         for finger, lead in dict(self.finger_lead_s).items():
@@ -104,14 +130,15 @@ class FingerStrokeParams:
 FAST_KEYS = ("strike", "top", "lead_s", "finger_lead_s", "shape")
 
 
-def joint_weights(params: FingerStrokeParams) -> tuple[np.ndarray, np.ndarray]:
-    """(20,) offsets at a strike and (20,) at the top, in dg5f.JOINT_NAMES order."""
+def joint_weights(params: FingerStrokeParams, hand: FingerJoints) -> tuple[np.ndarray, np.ndarray]:
+    """(n_joints,) offsets at a strike and (n_joints,) at the top, in the hand's joint order."""
+    hand.check(params)
     out = []
     for side in (params.strike, params.top):
-        w = np.zeros(N_HAND_JOINTS)
+        w = np.zeros(hand.n_joints)
         for finger, rad in dict(side).items():
             # One offset for all of a finger's flexion joints, or one per joint (proximal first).
-            w[list(FLEXION[finger])] = np.asarray(rad, dtype=np.float64)
+            w[list(hand.flexion[finger])] = np.asarray(rad, dtype=np.float64)
         out.append(w)
     return out[0], out[1]
 
@@ -154,12 +181,12 @@ def finger_profiles(profile, t: np.ndarray, params: FingerStrokeParams) -> np.nd
     return press if params.shape == 1.0 else np.clip(press, 0.0, 1.0) ** params.shape
 
 
-def finger_offsets(profile: np.ndarray, params: FingerStrokeParams) -> np.ndarray:
-    """(n, 20) finger target offsets for a press profile: (n,) one for every finger, or (n, 5) one
-    per finger (``finger_profiles``)."""
-    strike, top = joint_weights(params)
+def finger_offsets(profile: np.ndarray, params: FingerStrokeParams, hand: FingerJoints) -> np.ndarray:
+    """(n, n_joints) finger target offsets for a press profile: (n,) one for every finger, or (n, 5)
+    one per finger of ``FINGERS`` (``finger_profiles``)."""
+    strike, top = joint_weights(params, hand)
     s = np.asarray(profile, dtype=np.float64)
-    s = s[:, FINGER_OF_JOINT] if s.ndim == 2 else s[:, None]
+    s = s[:, list(hand.finger_of_joint)] if s.ndim == 2 else s[:, None]
     return s * strike + (1.0 - s) * top
 
 
@@ -177,15 +204,15 @@ def stroke_intervals(t: np.ndarray, hit_times: np.ndarray, max_stroke_s: float) 
     return np.interp(t, (edges[:-1] + edges[1:]) / 2.0, gaps)
 
 
-def stroke_offsets(profile, t: np.ndarray, params: FingerStrokeParams, interval) -> np.ndarray:
-    """(len(t), 20) the finger target offsets at times ``t``: ``profile`` (times -> press) through
+def stroke_offsets(profile, t: np.ndarray, params: FingerStrokeParams, interval, hand: FingerJoints) -> np.ndarray:
+    """(len(t), n_joints) the finger target offsets at times ``t``: ``profile`` (times -> press) through
     each finger's lead (``finger_profiles``, ``finger_offsets``), the slow and fast forms blended
     by ``interval`` (s: the stroke's length at each time, or one for all)."""
-    slow = finger_offsets(finger_profiles(profile, t, params), params)
+    slow = finger_offsets(finger_profiles(profile, t, params), params, hand)
     if not params.fast:
         return slow
     fast_form = params.fast_form()
-    fast = finger_offsets(finger_profiles(profile, t, fast_form), fast_form)
+    fast = finger_offsets(finger_profiles(profile, t, fast_form), fast_form, hand)
     span = params.slow_interval_s - params.fast_interval_s
     interval = np.broadcast_to(np.asarray(interval, float), np.shape(t))
     w = np.clip((params.slow_interval_s - interval) / span, 0.0, 1.0)[:, None]

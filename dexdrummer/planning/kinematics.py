@@ -1,6 +1,6 @@
 """Panda forward kinematics in CasADi, from the same parameters as the MJCF model.
 
-``PANDA_CHAIN`` (dexdrummer.envs.models.panda) holds each link's offset and fixed
+``PANDA_CHAIN`` (dexdrummer.description.panda) holds each link's offset and fixed
 rotation in its parent; every joint turns about its link's z axis. Composing
 them symbolically gives the flange pose as a CasADi function of the seven joint
 angles, which the trajectory optimiser differentiates exactly.
@@ -11,7 +11,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from dexdrummer.envs.models.panda import FLANGE_OFFSET, PANDA_CHAIN
+from dexdrummer.description.panda import FLANGE_OFFSET, PANDA_CHAIN
 
 
 def _quat_matrix(q) -> np.ndarray:

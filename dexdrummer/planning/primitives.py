@@ -17,7 +17,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from dexdrummer.envs.models.drumstick import BUTT_X, TIP_X  # fulcrum at 0, the bead's centre at TIP_X
+from dexdrummer.description.drumstick import BUTT_X, TIP_X  # fulcrum at 0, the bead's centre at TIP_X
 from dexdrummer.kit import PIECES
 from dexdrummer.music.score import Score
 from dexdrummer.planning.types import StickPlan

@@ -31,7 +31,7 @@ def finger_env():
 
 
 def test_a_zero_residual_plays_the_finger_strokes_that_play_plays(finger_env):
-    from dexdrummer.planning.actions import finger_loop
+    from dexdrummer.envs.nominal import finger_loop
 
     env, planner = finger_env
     residual, task = env.transform[-1], env.base_env.task

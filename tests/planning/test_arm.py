@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 
-from dexdrummer.envs.models.drumstick import BUTT_X, TIP_X
-from dexdrummer.envs.models.panda import DQ_MAX, Q_MAX, Q_MIN
+from dexdrummer.description.drumstick import BUTT_X, TIP_X
+from dexdrummer.description.panda import DQ_MAX, Q_MAX, Q_MIN
+from dexdrummer.envs.nominal import arm_frames
 from dexdrummer.envs.torchrl_env import load_task_config, make_env
 from dexdrummer.planning.arm import ArmCosts, PlannerError, plan_arm
 from dexdrummer.planning.kinematics import flange_pose_function
-from dexdrummer.planning.actions import arm_frames
 
 
 @pytest.fixture(scope="module")

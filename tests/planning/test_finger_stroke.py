@@ -3,15 +3,30 @@
 import numpy as np
 import pytest
 
-from dexdrummer.envs.models.dg5f import FINGER_NAMES, FINGERS, JOINT_NAMES
-from dexdrummer.planning.finger_stroke import (FLEXION, FingerStrokeParams, finger_offsets, finger_profiles,
+from dexdrummer.envs.models.dg5f import FINGER_NAMES, FINGERS, JOINT_NAMES, STROKE_FINGERS
+from dexdrummer.planning.finger_stroke import (FingerJoints, FingerStrokeParams, finger_offsets, finger_profiles,
                                                periodic_profile, score_profile, stroke_intervals, stroke_offsets)
+
+HAND = STROKE_FINGERS  # the hand's joint layout, which the planner takes as data (it imports no model)
 
 
 def test_the_flexion_table_is_the_hand_s():
-    """The planner keeps its own copy of which joints flex each finger (it imports no model)."""
     for f, name in FINGER_NAMES.items():
-        assert [JOINT_NAMES[i] for i in FLEXION[name]] == [j.name for j in FINGERS[f] if j.kind == "flex"]
+        assert [JOINT_NAMES[i] for i in HAND.flexion[name]] == [j.name for j in FINGERS[f] if j.kind == "flex"]
+        assert all(HAND.finger_of_joint[JOINT_NAMES.index(j.name)] == f - 1 for j in FINGERS[f])
+    assert HAND.n_joints == len(JOINT_NAMES)
+
+
+def test_strokes_follow_the_joint_layout_they_are_given():
+    """A hand without a little finger (its four joints gone): the offsets fit its 16 joints, and a
+    stroke that names the little finger is refused."""
+    reduced = FingerJoints(flexion={k: v for k, v in HAND.flexion.items() if k != "little"},
+                           finger_of_joint=HAND.finger_of_joint[:16])
+    p = FingerStrokeParams(strike={"middle": 0.12}, top={"ring": -0.2})
+    s = np.array([1.0, 0.0])
+    assert np.array_equal(finger_offsets(s, p, reduced), finger_offsets(s, p, HAND)[:, :16])
+    with pytest.raises(ValueError, match="no little finger"):
+        finger_offsets(np.array([1.0]), FingerStrokeParams(strike={"little": 0.1}), reduced)
 
 
 def test_periodic_profile_presses_at_each_strike_and_releases_between():
@@ -49,7 +64,7 @@ def test_score_profile_makes_the_first_strike_a_full_stroke():
 
 def test_offsets_take_each_finger_s_strike_and_top_values():
     p = FingerStrokeParams(strike={"middle": 0.12, "ring": 0.0}, top={"index": 0.15, "ring": -0.2})
-    strike, top = finger_offsets(np.array([1.0, 0.0]), p)
+    strike, top = finger_offsets(np.array([1.0, 0.0]), p, HAND)
     for name in ("3_2", "3_3", "3_4"):
         assert strike[JOINT_NAMES.index(name)] == pytest.approx(0.12) and top[JOINT_NAMES.index(name)] == 0.0
     for name in ("2_2", "2_3", "2_4"):
@@ -57,13 +72,13 @@ def test_offsets_take_each_finger_s_strike_and_top_values():
     assert top[JOINT_NAMES.index("4_3")] == pytest.approx(-0.2)
     for name in ("1_1", "1_2", "2_1", "3_1", "4_1", "5_1"):  # the positioning joints stay put
         assert strike[JOINT_NAMES.index(name)] == 0.0 and top[JOINT_NAMES.index(name)] == 0.0
-    half = finger_offsets(np.array([0.5]), p)[0]
+    half = finger_offsets(np.array([0.5]), p, HAND)[0]
     assert half[JOINT_NAMES.index("3_3")] == pytest.approx(0.06) and half[JOINT_NAMES.index("2_2")] == pytest.approx(0.075)
 
 
 def test_a_finger_may_take_one_offset_per_flexion_joint():
     p = FingerStrokeParams(strike={"ring": [0.1, -0.05, 0.0]}, top={"thumb": [0.02, -0.03]})
-    strike, top = finger_offsets(np.array([1.0, 0.0]), p)
+    strike, top = finger_offsets(np.array([1.0, 0.0]), p, HAND)
     assert [strike[JOINT_NAMES.index(n)] for n in ("4_2", "4_3", "4_4")] == pytest.approx([0.1, -0.05, 0.0])
     assert [top[JOINT_NAMES.index(n)] for n in ("1_3", "1_4")] == pytest.approx([0.02, -0.03])
     assert top[JOINT_NAMES.index("4_2")] == 0.0 and strike[JOINT_NAMES.index("1_3")] == 0.0
@@ -77,14 +92,14 @@ def test_a_finger_with_its_own_lead_presses_that_much_ahead_of_the_others():
     assert press.shape == (41, 5)
     assert np.allclose(press[:, 2], periodic_profile(t + 0.04, rate))  # the middle: 10 + 30 ms ahead
     assert np.allclose(press[:, 1], periodic_profile(t + 0.01, rate))  # the index: the stroke's lead only
-    offsets = finger_offsets(press, p)
+    offsets = finger_offsets(press, p, HAND)
     assert np.allclose(offsets[:, JOINT_NAMES.index("3_3")], 0.1 * press[:, 2])
     assert np.allclose(offsets[:, JOINT_NAMES.index("2_2")], 0.1 * press[:, 1])
     # With no leads of their own every finger shares the one profile, as before.
     same = FingerStrokeParams(strike={"middle": 0.1}, top={"ring": -0.2})
     shared = periodic_profile(t + same.lead_s, rate)
-    assert np.allclose(finger_offsets(finger_profiles(lambda tt: periodic_profile(tt, rate), t, same), same),
-                       finger_offsets(shared, same))
+    assert np.allclose(finger_offsets(finger_profiles(lambda tt: periodic_profile(tt, rate), t, same), same, HAND),
+                       finger_offsets(shared, same, HAND))
 
 
 def test_a_stroke_s_shape_narrows_the_press_about_the_strike():
@@ -129,12 +144,12 @@ def test_fast_strokes_take_the_fast_form_and_slow_ones_the_slow_form():
     assert both.fast_form() == fast
     # Each form to the last bit at its own end, so that the fast stroke's figures do not move with
     # the slow form's settings (the 4 Hz check's did, by 0.03 m/s, when the blend was slow + w (fast - slow))
-    assert np.array_equal(stroke_offsets(press, t, both, 0.5), stroke_offsets(press, t, slow, 0.5))
-    assert np.array_equal(stroke_offsets(press, t, both, 0.2), stroke_offsets(press, t, fast, 0.2))
-    mid = stroke_offsets(press, t, both, 0.375)  # half-way between 0.25 and 0.5
-    assert np.allclose(mid, (stroke_offsets(press, t, slow, 1) + stroke_offsets(press, t, fast, 1)) / 2)
+    assert np.array_equal(stroke_offsets(press, t, both, 0.5, HAND), stroke_offsets(press, t, slow, 0.5, HAND))
+    assert np.array_equal(stroke_offsets(press, t, both, 0.2, HAND), stroke_offsets(press, t, fast, 0.2, HAND))
+    mid = stroke_offsets(press, t, both, 0.375, HAND)  # half-way between 0.25 and 0.5
+    assert np.allclose(mid, (stroke_offsets(press, t, slow, 1, HAND) + stroke_offsets(press, t, fast, 1, HAND)) / 2)
     # With no fast form every tempo plays the one stroke, as before.
-    assert np.allclose(stroke_offsets(press, t, slow, 0.1), finger_offsets(finger_profiles(press, t, slow), slow))
+    assert np.allclose(stroke_offsets(press, t, slow, 0.1, HAND), finger_offsets(finger_profiles(press, t, slow), slow, HAND))
 
 
 def test_impossible_stroke_parameters_are_refused():
@@ -151,7 +166,9 @@ def test_impossible_stroke_parameters_are_refused():
     with pytest.raises(ValueError, match="strike.ring"):
         FingerStrokeParams(strike={"ring": 2.0})
     with pytest.raises(ValueError, match="one per flexion joint"):
-        FingerStrokeParams(top={"thumb": [0.1, 0.0, 0.0]})  # the thumb flexes at two joints
+        HAND.check(FingerStrokeParams(top={"thumb": [0.1, 0.0, 0.0]}))  # the thumb flexes at two joints
+    with pytest.raises(ValueError, match="fast.strike.ring: one offset or one per flexion joint"):
+        HAND.check(FingerStrokeParams(fast={"strike": {"ring": [0.1, 0.0]}}))
     with pytest.raises(ValueError, match="top.index"):
         FingerStrokeParams(top={"index": [0.1, 1.5, 0.0]})
     with pytest.raises(ValueError, match="unknown finger"):

@@ -26,6 +26,7 @@ import numpy as np
 from dm_control import composer, mjcf
 
 from dexdrummer.envs.models import contact
+from dexdrummer.planning.finger_stroke import FingerJoints
 
 PALM_Z = 0.0738  # palm frame above the mount
 PHALANX_RADIUS = 0.010
@@ -72,6 +73,12 @@ JOINT_NAMES: tuple[str, ...] = tuple(j.name for f in sorted(FINGERS) for j in FI
 N_JOINTS = len(JOINT_NAMES)  # 20
 FINGER_NAMES = {1: "thumb", 2: "index", 3: "middle", 4: "ring", 5: "little"}
 BACK_FINGERS = (3, 4, 5)  # middle, ring, little: those that close round the butt
+# What the finger strokes need of the hand, in its joint order: each finger's flexion joints (the
+# thumb's 1_3 and 1_4, the _2, _3 and _4 of the others) and each joint's finger (0 thumb .. 4 little).
+STROKE_FINGERS = FingerJoints(
+    flexion={FINGER_NAMES[f]: tuple(JOINT_NAMES.index(j.name) for j in FINGERS[f] if j.kind == "flex")
+             for f in sorted(FINGERS)},
+    finger_of_joint=tuple(k for k, f in enumerate(sorted(FINGERS)) for _ in FINGERS[f]))
 
 # Servo recipe (grasp_probe.md, round two).
 POSE_KP, POSE_KV, POSE_FORCE = 30.0, 0.3, 3.0

@@ -3,7 +3,8 @@
 The stick frame sits at the fulcrum (0.32 of the length from the butt) with +x
 toward the tip, so a grasp is a pose of this frame in the palm. Collision
 geometry is a 14 mm shaft, a taper to the neck and a 5.5 mm bead. Mass and
-inertia are set explicitly (50 g, centre of mass 0.46 L from the butt).
+inertia are set explicitly (50 g, centre of mass 0.46 L from the butt). The
+dimensions are ``dexdrummer.description.drumstick``'s.
 """
 
 from __future__ import annotations
@@ -11,18 +12,9 @@ from __future__ import annotations
 import numpy as np
 from dm_control import composer, mjcf
 
+from dexdrummer.description.drumstick import (BEAD_RADIUS, BUTT_X, FULCRUM_FROM_BUTT, LENGTH, MASS,  # noqa: F401
+                                              NECK_RADIUS, RADIUS, TAPER_START, TIP_X)
 from dexdrummer.envs.models import contact
-
-LENGTH = 0.41
-RADIUS = 0.007
-FULCRUM_FROM_BUTT = 0.32 * LENGTH
-MASS = 0.050
-BEAD_RADIUS = 0.0055
-TAPER_START = 0.78 * LENGTH  # from the butt: where the shaft narrows toward the neck
-NECK_RADIUS = 0.0042
-
-BUTT_X = -FULCRUM_FROM_BUTT
-TIP_X = LENGTH - FULCRUM_FROM_BUTT - BEAD_RADIUS  # the bead's centre
 
 
 class Drumstick(composer.Entity):
