@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import dexdrummer.envs.scripted as scripted
-import dexdrummer.envs.task as task_module
+import dexdrummer.envs.grasp_state as grasp_state
 from dexdrummer.envs import ik
 
 
@@ -54,7 +54,7 @@ def test_the_start_pose_does_not_flip_under_rounding(bimanual_env, monkeypatch):
     base = task._start_pose(physics)
     for d_target, d_joints in PERTURBATIONS[:2] + PERTURBATIONS[3:4]:
         with monkeypatch.context() as mp:
-            _perturbed(mp, task_module, d_target, d_joints)
+            _perturbed(mp, grasp_state, d_target, d_joints)
             q = task._start_pose(physics)
         assert np.abs(q - base).max() < 1e-6, (d_target, d_joints, q - base)
     env.reset()  # _start_pose moved the live arms
