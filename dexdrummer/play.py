@@ -42,6 +42,7 @@ def play(cfg) -> dict:
     from dexdrummer.envs.torchrl_env import make_env, task_config_from
     from dexdrummer.performance import media_settings, perform, performance_metrics, run_dir, write_performance
     from dexdrummer.planning.actions import nominal_for, nominal_loop, planner_settings
+    from dexdrummer.rewards import make_reward
 
     task_cfg = task_config_from(cfg)
     planner = planner_settings(cfg)  # a bad planner, video or audio config fails here, before anything is written
@@ -49,7 +50,8 @@ def play(cfg) -> dict:
     warn_if_long(task_cfg)
     t0 = time.perf_counter()
     reward = OmegaConf.to_container(cfg.reward, resolve=True) if cfg.get("reward") is not None else None
-    env = make_env(task_cfg, seed=int(cfg.get("seed", 0)), reward=reward)  # a bad song or config fails here
+    env = make_env(task_cfg, seed=int(cfg.get("seed", 0)),  # a bad song or config fails here
+                   reward_transform=make_reward(reward) if reward is not None else None)
     env.reset()
     task = env.base_env.task
     if media.video.enabled:

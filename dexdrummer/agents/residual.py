@@ -157,7 +157,7 @@ def _residual_arrays(stage, control: str, planner):
 
     task, physics = stage.task, stage.physics
     s = task.settled
-    start = s.qpos[task._arm_joint_qadr]
+    start = s.qpos[task.arm_joint_qadr]
     reactive = task.cfg.grasp_mode == "reactive"
     check_nominal(control, planner, task.cfg.grasp_mode)
     if control == "scratch":
@@ -166,4 +166,4 @@ def _residual_arrays(stage, control: str, planner):
     else:
         nominal = nominal_for(task, physics, planner)
         arm, hand = nominal.arm, nominal.hand
-    return (arm, start, hand if reactive else None, task._arm_range, task._hand_range if reactive else None)
+    return (arm, start, hand if reactive else None, task.arm_range, task.hand_range if reactive else None)

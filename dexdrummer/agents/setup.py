@@ -256,12 +256,12 @@ def make_agent_env(task_cfg, reward: dict, agent: AgentConfig, planner=None, noi
     drawn from the first seed; ``first_episode_fractions``: see ``StageBatch``)."""
     from dexdrummer.agents.residual import residual_for
     from dexdrummer.envs.torchrl_env import make_env
-    from dexdrummer.rewards import ObservationNoise
+    from dexdrummer.rewards import ObservationNoise, make_reward
 
     seeds = list(seed) if isinstance(seed, (list, tuple)) else None
     first = seeds[0] if seeds else seed
     noise = [ObservationNoise(noise_std, seed=first)] if noise_std > 0 else []
-    env = make_env(task_cfg, seed=first, reward=reward, observation_transforms=noise, seeds=seeds,
+    env = make_env(task_cfg, seed=first, reward_transform=make_reward(reward), observation_transforms=noise, seeds=seeds,
                    first_episode_fractions=first_episode_fractions)
     env.reset()  # settles the grasp and plans the stick
     env.append_transform(residual_for(env, agent.control, agent.arm_scale, agent.scratch_arm_scale,

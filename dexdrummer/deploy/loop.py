@@ -107,8 +107,8 @@ class DeployStage:
         self.n_steps = task.n_steps
         self.dt = task.control_timestep
         m = physics.model
-        self._arm_qadr, self._hand_qadr = task._arm_joint_qadr, task._hand_joint_qadr
-        self.arm_range, self.hand_range = task._arm_range, task._hand_range
+        self._arm_qadr, self._hand_qadr = task.arm_joint_qadr, task.hand_joint_qadr
+        self.arm_range, self.hand_range = task.arm_range, task.hand_range
         s = task.settled
         self.start_arm = s.qpos[self._arm_qadr].copy()
         self.hand_targets = s.hand_targets.copy()

@@ -115,9 +115,9 @@ class TwinCamera:
 
     @staticmethod
     def _make_camera(physics, name, width, height):
-        from dm_control.mujoco.engine import Camera
+        from dexdrummer.deploy.rgbd_camera import RGBDCamera
 
-        return Camera(physics, height, width, name)  # makes the rendering context on this thread
+        return RGBDCamera(physics, height, width, name)  # makes the rendering context on this thread
 
     def render(self) -> tuple[np.ndarray, np.ndarray]:
         """A frame of the scene as it is now."""
@@ -155,19 +155,10 @@ class TwinCamera:
             self._pool.shutdown()
 
     def _rasterise(self) -> tuple[np.ndarray, np.ndarray]:
-        import mujoco
-
-        cam, physics = self._cam, self._physics
-
-        def on_gl_thread():
-            mujoco.mjr_render(cam._rect, cam._scene.ptr, physics.contexts.mujoco.ptr)
-            mujoco.mjr_readPixels(cam._rgb_buffer, cam._depth_buffer, cam._rect, physics.contexts.mujoco.ptr)
-
-        with physics.contexts.gl.make_current() as ctx:
-            ctx.call(on_gl_thread)
+        rgb, depth_buffer = self._cam.rasterise()
         # As dm_control's Camera.render: the depth buffer's [0, 1] to metres, and the rows top-down.
-        depth = self._near / (1 - cam._depth_buffer * (1 - self._near / self._far))
-        return np.flipud(cam._rgb_buffer).copy(), np.flipud(depth).astype(np.float32)
+        depth = self._near / (1 - depth_buffer * (1 - self._near / self._far))
+        return np.flipud(rgb).copy(), np.flipud(depth).astype(np.float32)
 
 
 # The twin -------------------------------------------------------------------------------------
@@ -229,7 +220,7 @@ class SimTwinRobot:
         self.task = self.env.task
         self.physics = physics
         self.n_hands = self.task.n_hands
-        self._arm_qadr, self._hand_qadr = self.task._arm_joint_qadr, self.task._hand_joint_qadr
+        self._arm_qadr, self._hand_qadr = self.task.arm_joint_qadr, self.task.hand_joint_qadr
         self._reactive = self.task.cfg.grasp_mode == "reactive"
         self._rng = np.random.default_rng(settings.seed)
         self.dt = self.task.control_timestep

@@ -57,7 +57,7 @@ def check_grasp(cfg: TaskConfig, duration_s: float = 20.0, rate_hz: float = 2.0,
     env.reset()
     task, physics = env.task, env.physics
     assert task.episode_s >= duration_s, "the episode must outlast the strikes"
-    start = task.settled.qpos[task._arm_joint_qadr]
+    start = task.settled.qpos[task.arm_joint_qadr]
     pieces = [_nearest_piece(task, physics, h) for h in range(task.n_hands)]
     strokes = [plan_stroke(task, physics, h, pieces[h], lift=lift, press=press) for h in range(task.n_hands)]
     hold = task.hold_action().reshape(task.n_hands, -1)
@@ -157,7 +157,7 @@ def check_finger_strokes(cfg: TaskConfig, rates_hz=(2.0, 4.0), duration_s: float
         piece = _nearest_piece(task, physics, hand)
         still = plan_stroke(task, physics, hand, piece, lift=lift, press=0.0, head_pitch_deg=stroke.head_pitch_deg)
         normal = np.asarray(task.layout.pieces[piece].normal)
-        start = task.settled.qpos[task._arm_joint_qadr]
+        start = task.settled.qpos[task.arm_joint_qadr]
         hold = task.hold_action().reshape(task.n_hands, -1)
         n_ramp, n_steps = int(round(RAMP_S / run.control_timestep)), int(round(duration_s / run.control_timestep))
         task.set_stick_kit_contact(physics, False)
@@ -182,10 +182,10 @@ def check_finger_strokes(cfg: TaskConfig, rates_hz=(2.0, 4.0), duration_s: float
                 record(rate, k, env)
             if k >= n_ramp:
                 d = physics.data
-                tip_h.append(float(d.site_xpos[task._tip_site[hand]] @ normal))
+                tip_h.append(float(d.site_xpos[task.tip_site[hand]] @ normal))
                 held.append(bool(task.stick_held(physics)[hand]))
                 drift.append(float(task.fulcrum_drift(physics)[hand]))
-                axis.append(task._stick_in_palm(d)[hand, 3:].copy())
+                axis.append(task.stick_in_palm(d)[hand, 3:].copy())
         strike_t = RAMP_S + (np.arange(int(duration_s * rate)) + 0.5) / rate
         mine = [x for x in task.played if x.hand == hand and x.piece == piece]
         times = np.array([x.time_s for x in mine])
@@ -205,13 +205,13 @@ def check_finger_strokes(cfg: TaskConfig, rates_hz=(2.0, 4.0), duration_s: float
 
 
 def _song_length(cfg: TaskConfig) -> float:
-    from dexdrummer.envs.task import build_score
+    from dexdrummer.envs.stage_plan import build_score
     from dexdrummer.kit import load_kit_layout
 
     return build_score(cfg, load_kit_layout(cfg.kit).piece_names)[0].end_s + cfg.tail_s
 
 
 def _nearest_piece(task, physics, hand: int) -> str:
-    tip = physics.data.site_xpos[task._tip_site[hand]]
+    tip = physics.data.site_xpos[task.tip_site[hand]]
     return min(task.layout.piece_names,
                key=lambda p: np.linalg.norm(np.asarray(task.layout.pieces[p].strike_point)[:2] - tip[:2]))

@@ -132,7 +132,7 @@ class GraspStateMixin:
             steps += self._wait_until_still(physics, spec)
         self._set_stick_kit_contact(physics, True)
         mujoco.mj_forward(m.ptr, d.ptr)
-        rel = self._stick_in_palm(d)
+        rel = self.stick_in_palm(d)
         moved = np.linalg.norm(rel[:, :3] - np.array([s.fulcrum_in_palm for s in spec_of]), axis=1)
         settled = grasp_lib.SettledGrasp(
             qpos=d.qpos.copy(), qvel=np.zeros_like(d.qvel), ctrl=d.ctrl.copy(), act=d.act.copy(),
@@ -156,11 +156,11 @@ class GraspStateMixin:
         m, d = physics.model, physics.data
         dt = m.opt.timestep
         window = int(round(spec.still_window_s / dt))
-        still, prev = 0, self._stick_in_palm(d)
+        still, prev = 0, self.stick_in_palm(d)
         for steps in range(1, int(round(spec.settle_max_s / dt)) + 1):
             self._compensate_hand_load(m.ptr, d.ptr)
             mujoco.mj_step(m.ptr, d.ptr)
-            cur = self._stick_in_palm(d)
+            cur = self.stick_in_palm(d)
             speed = np.linalg.norm(cur[:, :3] - prev[:, :3], axis=1) / dt
             ang = np.linalg.norm(cur[:, 3:] - prev[:, 3:], axis=1) / dt  # tip direction change ~ rad/s
             prev = cur
@@ -175,7 +175,7 @@ class GraspStateMixin:
         P, R = d.xpos[self._palm_body], d.xmat[self._palm_body].reshape(-1, 3, 3)
         return np.einsum("hji,hj->hi", R, points - P)
 
-    def _stick_in_palm(self, d) -> np.ndarray:
+    def stick_in_palm(self, d) -> np.ndarray:
         """(n_hands, 6): fulcrum position and stick direction in each palm frame."""
         R = d.xmat[self._palm_body].reshape(-1, 3, 3)
         axis = d.xmat[self._stick_body].reshape(-1, 3, 3)[:, :, 0]

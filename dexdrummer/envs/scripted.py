@@ -20,9 +20,10 @@ from dexdrummer.envs.models.drumstick import BEAD_RADIUS
 from dexdrummer.envs.models.panda import KP as PANDA_KP
 from dexdrummer.envs.models.panda import KV as PANDA_KV
 
-SERVO_LAG_S = float(np.median(PANDA_KV / PANDA_KP))  # 0.1 s: the first-order lag of the arm servos
-from dexdrummer.envs.task import SongTask, pitch_meeting_head
+from dexdrummer.envs.grasp_state import pitch_meeting_head
 from dexdrummer.planning.primitives import stick_direction
+
+SERVO_LAG_S = float(np.median(PANDA_KV / PANDA_KP))  # 0.1 s: the first-order lag of the arm servos
 
 
 @dataclass(frozen=True)
@@ -33,7 +34,7 @@ class Stroke:
     q_bottom: np.ndarray  # (7,)
 
 
-def plan_stroke(task: SongTask, physics, hand: int, piece: str, lift: float = 0.12, press: float = 0.01,
+def plan_stroke(task, physics, hand: int, piece: str, lift: float = 0.12, press: float = 0.01,
                 pitch_deg: float = 25.0, head_pitch_deg: float | None = None) -> Stroke:
     """Arm poses with the real (settled) stick tip above and just below the piece's surface, the
     stick pitched ``pitch_deg`` below the horizontal or, given ``head_pitch_deg``, meeting the
@@ -46,7 +47,7 @@ def plan_stroke(task: SongTask, physics, hand: int, piece: str, lift: float = 0.
     joint_ids = physics.bind(task.arms[hand].joints).element_id
     # The grasp sites ride on the palm at the settled stick's tip and fulcrum (the stick itself is
     # a free body, which arm joints do not move kinematically).
-    tip_site = int(task._grasp_tip_site[hand])
+    tip_site = int(task.grasp_tip_site[hand])
     point = np.asarray(layout.strike_point)
     normal = np.asarray(layout.normal)
     if head_pitch_deg is not None:
@@ -54,7 +55,7 @@ def plan_stroke(task: SongTask, physics, hand: int, piece: str, lift: float = 0.
         pitch_deg = pitch_meeting_head(forward, normal, head_pitch_deg)
     axes = task.stick_pose_targets(hand, point, pitch_deg)
     # The tip site is the bead's centre: the bead's surface touches the head one radius earlier.
-    rest = task.settled.qpos[task._arm_joint_qadr[hand]]
+    rest = task.settled.qpos[task.arm_joint_qadr[hand]]
     q_top, _ = solve_site_ik(m, d, joint_ids, tip_site, point + normal * (lift + BEAD_RADIUS), axes, rest_q=rest)
     q_bottom, _ = solve_site_ik(m, d, joint_ids, tip_site, point + normal * (BEAD_RADIUS - press), axes,
                                 rest_q=q_top, restarts=0)

@@ -19,7 +19,7 @@ from torchrl.envs import EnvBase
 
 from dexdrummer.envs.config import TaskConfig
 from dexdrummer.envs.keys import CONTACT_SWITCH_KEY
-from dexdrummer.envs.torchrl_env import DrumEnv
+from dexdrummer.envs.drum_env import DrumEnv
 
 
 class StageBatch(EnvBase):
@@ -92,7 +92,7 @@ class StageBatch(EnvBase):
         for i, cut in enumerate(self._first_cut):
             if cut is None:
                 continue
-            if not flags[i, 0, 0] and self.stages[i].task._step >= cut:
+            if not flags[i, 0, 0] and self.stages[i].task.step_index >= cut:
                 flags[i, :, 0] = (True, False, True)  # done, not terminated: truncated (GAE bootstraps it)
             if flags[i, 0, 0]:
                 self._first_cut[i] = None  # its later episodes are played whole

@@ -91,7 +91,7 @@ def test_solve_site_ik_reaches_a_reachable_point_and_leaves_it_in_data(bimanual_
     d = mujoco.MjData(m)
     d.qpos[:] = task.settled.qpos
     mujoco.mj_kinematics(m, d)
-    site = int(task._grasp_tip_site[0])
+    site = int(task.grasp_tip_site[0])
     joint_ids = physics.bind(task.arms[0].joints).element_id
     target = d.site_xpos[site] + np.array([0.03, -0.02, 0.05])
     q, err = ik.solve_site_ik(m, d, joint_ids, site, target)

@@ -43,9 +43,9 @@ def test_the_still_stick_meets_a_tilted_tom_as_it_meets_the_snare(bimanual_env):
     def meets(hand, piece, **pitch):
         stroke = plan_stroke(task, physics, hand, piece, lift=0.023, press=0.0, **pitch)
         d.qpos[:] = task.settled.qpos
-        d.qpos[task._arm_joint_qadr[hand]] = stroke.q_top
+        d.qpos[task.arm_joint_qadr[hand]] = stroke.q_top
         mujoco.mj_kinematics(m, d)
-        axis = d.site_xpos[task._grasp_tip_site[hand]] - d.site_xpos[task._grasp_fulcrum_site[hand]]
+        axis = d.site_xpos[task.grasp_tip_site[hand]] - d.site_xpos[task.grasp_fulcrum_site[hand]]
         return _head_pitch(axis / np.linalg.norm(axis), task.layout.pieces[piece].normal)
 
     # The inverse kinematics weighs the stick's axis against the palm's facing, which leaves the

@@ -127,7 +127,7 @@ def test_arm_speed_ratio_is_the_peak_joint_speed_over_the_panda_limit():
     assert td["info", "arm_speed_ratio"].shape == (1,) and td["info", "arm_speed_ratio"].item() < 0.05
     # The wrist joint's target jumps by about a radian: the ratio is the step's peak, at least the
     # speed at its end (to float32's rounding: the info entries are float32).
-    lo, hi = env.task._arm_range[0, 6]
+    lo, hi = env.task.arm_range[0, 6]
     jump = hold.clone()
     jump[6] = hold[6] - 2.0 / (hi - lo)
     td["action"] = jump

@@ -6,11 +6,12 @@ from torchrl.envs.utils import check_env_specs
 
 from dexdrummer.config import compose
 from dexdrummer.envs.torchrl_env import load_task_config, make_env
+from dexdrummer.rewards import make_reward
 
 
 def test_rewarded_env_passes_specs_and_logs_every_term():
     reward_cfg = OmegaConf.to_container(compose([]).reward)
-    env = make_env(load_task_config(name="unimanual_exercise"), seed=0, reward=reward_cfg)
+    env = make_env(load_task_config(name="unimanual_exercise"), seed=0, reward_transform=make_reward(reward_cfg))
     check_env_specs(env, seed=0)
     td = env.reset()
     hold = env.base_env.hold_action()
