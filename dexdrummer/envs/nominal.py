@@ -29,9 +29,9 @@ def arm_frames(task, physics, hand: int) -> tuple[np.ndarray, np.ndarray, np.nda
     arm = task.arms[hand]
     base_id = physics.bind(arm.mjcf_model.find("body", "link0")).element_id
     flange = physics.bind(arm.flange).element_id
-    stick = task._stick_body[hand]  # envs-internal until SongTask has a public accessor
+    stick = task.stick_body[hand]
     grasp = np.linalg.inv(_pose(d.site_xpos[flange], d.site_xmat[flange])) @ _pose(d.xpos[stick], d.xmat[stick])
-    return _pose(d.xpos[base_id], d.xmat[base_id]), grasp, d.qpos[task._arm_joint_qadr[hand]].copy()
+    return _pose(d.xpos[base_id], d.xmat[base_id]), grasp, d.qpos[task.arm_joint_qadr[hand]].copy()
 
 
 def arm_plan_for(task, physics, costs=None):
@@ -85,7 +85,7 @@ def finger_nominal(task, physics, params) -> Nominal:
     except ValueError as exc:
         raise ConfigError(str(exc)) from None
     hand_of = np.asarray(task.hands_of_hits.hand_of_hit)
-    start = task.settled.qpos[task._arm_joint_qadr]
+    start = task.settled.qpos[task.arm_joint_qadr]
     top = start.copy()
     hit_times = []
     for h in range(task.n_hands):

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import dexdrummer.envs.scripted as scripted
-import dexdrummer.envs.task as task_module
+import dexdrummer.envs.grasp_state as grasp_state
 from dexdrummer.envs import ik
 
 
@@ -54,7 +54,7 @@ def test_the_start_pose_does_not_flip_under_rounding(bimanual_env, monkeypatch):
     base = task._start_pose(physics)
     for d_target, d_joints in PERTURBATIONS[:2] + PERTURBATIONS[3:4]:
         with monkeypatch.context() as mp:
-            _perturbed(mp, task_module, d_target, d_joints)
+            _perturbed(mp, grasp_state, d_target, d_joints)
             q = task._start_pose(physics)
         assert np.abs(q - base).max() < 1e-6, (d_target, d_joints, q - base)
     env.reset()  # _start_pose moved the live arms
@@ -91,7 +91,7 @@ def test_solve_site_ik_reaches_a_reachable_point_and_leaves_it_in_data(bimanual_
     d = mujoco.MjData(m)
     d.qpos[:] = task.settled.qpos
     mujoco.mj_kinematics(m, d)
-    site = int(task._grasp_tip_site[0])
+    site = int(task.grasp_tip_site[0])
     joint_ids = physics.bind(task.arms[0].joints).element_id
     target = d.site_xpos[site] + np.array([0.03, -0.02, 0.05])
     q, err = ik.solve_site_ik(m, d, joint_ids, site, target)
