@@ -14,9 +14,10 @@ from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
+from dexdrummer.description.panda import SERVO_LAG_S
 from dexdrummer.envs.composer_env import make_composer_env
 from dexdrummer.envs.config import TaskConfig
-from dexdrummer.envs.scripted import SERVO_LAG_S, plan_stroke, stroke_targets
+from dexdrummer.envs.scripted import plan_stroke, stroke_targets
 
 RAMP_S = 1.0  # from the starting pose to the top of the first stroke
 

@@ -15,10 +15,9 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from dexdrummer.description.panda import SERVO_LAG_S  # noqa: F401  (the arm servos' lag, long imported from here)
+from dexdrummer.envs.grasp_state import pitch_meeting_head
 from dexdrummer.envs.ik import solve_site_ik
 from dexdrummer.envs.models.drumstick import BEAD_RADIUS
-from dexdrummer.envs.grasp_state import pitch_meeting_head
 from dexdrummer.planning.primitives import stick_direction
 
 

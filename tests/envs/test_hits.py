@@ -8,7 +8,8 @@ import pytest
 
 from dexdrummer.envs.hits import speed_to_velocity
 from dexdrummer.envs.models.drumstick import BEAD_RADIUS, TIP_X
-from dexdrummer.envs.scripted import SERVO_LAG_S, plan_stroke, stroke_targets
+from dexdrummer.description.panda import SERVO_LAG_S
+from dexdrummer.envs.scripted import plan_stroke, stroke_targets
 
 PIECES = ("snare", "tom_high", "tom_mid", "tom_floor", "hihat", "crash", "ride")
 

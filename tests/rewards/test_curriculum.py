@@ -3,7 +3,8 @@
 import numpy as np
 import torch
 
-from dexdrummer.envs.scripted import SERVO_LAG_S, plan_stroke, stroke_targets
+from dexdrummer.description.panda import SERVO_LAG_S
+from dexdrummer.envs.scripted import plan_stroke, stroke_targets
 from dexdrummer.envs.torchrl_env import load_task_config, make_env
 from dexdrummer.rewards.curriculum import ContactCurriculum
 
