@@ -1,5 +1,5 @@
 # DexDrummer set-up: `make demo` runs the main job on its defaults, `make test` runs the tests.
-# Both create .venv in the checkout and install into it when pyproject.toml changed (idempotent).
+# Both create .venv in the checkout and install into it when pyproject.toml or setup.py changed (idempotent).
 
 PYTHON ?= python3
 VENV := .venv
@@ -22,7 +22,7 @@ install: $(STAMP) sysdeps
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 
-$(STAMP): pyproject.toml | $(BIN)/python
+$(STAMP): pyproject.toml setup.py | $(BIN)/python
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -c "import torch" 2>/dev/null || $(BIN)/python -m pip install --quiet $(TORCH_SPEC)
 	$(BIN)/python -m pip install --quiet -e ".[dev]"

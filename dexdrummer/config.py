@@ -1,21 +1,22 @@
 """Hydra config composition for the jobs the CLI runs.
 
-The configs live in ``conf/`` at the repository root (``DEXDRUMMER_CONF``
-overrides where). Jobs compose them with overrides from the command line; a bad
-override or an impossible value is a ``ConfigError``: one line, exit 2.
+The configs live in ``conf/`` at the repository root and ship inside the wheel
+(``dexdrummer.paths`` finds them; ``DEXDRUMMER_CONF`` overrides where). Jobs
+compose them with overrides from the command line; a bad override or an
+impossible value is a ``ConfigError``: one line, exit 2.
 """
 
 from __future__ import annotations
 
 import collections.abc
 import dataclasses
-import os
 import types
 import typing
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 from dexdrummer.errors import DexDrummerError
+from dexdrummer.paths import conf_dir
 
 
 class ConfigError(DexDrummerError):
@@ -23,7 +24,7 @@ class ConfigError(DexDrummerError):
 
 
 def config_dir() -> Path:
-    path = Path(os.environ.get("DEXDRUMMER_CONF", Path(__file__).resolve().parents[1] / "conf"))
+    path = conf_dir()
     if not (path / "config.yaml").is_file():
         raise ConfigError(f"{path}: no config.yaml here (set DEXDRUMMER_CONF to the conf/ folder)")
     return path

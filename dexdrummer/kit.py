@@ -15,6 +15,7 @@ from types import MappingProxyType
 from typing import Mapping
 
 from dexdrummer.errors import DexDrummerError
+from dexdrummer.paths import conf_path
 
 PIECES: tuple[str, ...] = ("snare", "tom_high", "tom_mid", "tom_floor", "hihat", "crash", "ride")
 """The seven pieces, in the order of every one-hot and per-piece array."""
@@ -216,7 +217,7 @@ def load_kit_layout(name_or_path: str | Path) -> KitLayout:
 
     path = Path(name_or_path)
     if path.suffix not in (".yaml", ".yml"):
-        path = Path(__file__).resolve().parents[1] / "conf" / "kit" / f"{name_or_path}.yaml"
+        path = conf_path("kit", f"{name_or_path}.yaml")
     try:
         data = yaml.safe_load(path.read_text())
     except OSError:

@@ -25,9 +25,10 @@ from pathlib import Path
 
 from dexdrummer.agents.runs import TrainingInterrupted
 from dexdrummer.config import ConfigError, composition_error, config_dir
+from dexdrummer.paths import sweeps_dir
 
 log = logging.getLogger(__name__)
-SWEEPS_DIR = Path(__file__).resolve().parents[1] / "sweeps"
+SWEEPS_DIR = sweeps_dir()
 
 
 def sweep_names() -> list[str]:

@@ -15,9 +15,10 @@ from pathlib import Path
 import numpy as np
 
 from dexdrummer.envs.models import dg5f
+from dexdrummer.paths import conf_path
 from dexdrummer.planning.actions import STROKES
 
-CONF_DIR = Path(__file__).resolve().parents[2] / "conf" / "grasps"  # not "grasp": that is the root shortcut grasp=reactive/fixed
+CONF_DIR = conf_path("grasps")  # not "grasp": that is the root shortcut grasp=reactive/fixed
 
 
 @dataclass(frozen=True)
