@@ -74,6 +74,27 @@ def bracket_lists(override: str) -> str:
     return override
 
 
+def split_own(overrides: Sequence[str], keys: Sequence[str]) -> tuple[dict[str, str], list[str]]:
+    """A command's own ``key=value`` options (those in ``keys``), and the rest for hydra."""
+    own, rest = {}, []
+    for o in overrides:
+        key, sep, value = o.partition("=")
+        if not sep:
+            raise ConfigError(f"expected KEY=VALUE, got {o!r}")
+        (own.__setitem__(key, value) if key in keys else rest.append(o))
+    return own, rest
+
+
+def dotlist(overrides: Sequence[str]):
+    """``key=value`` overrides as an OmegaConf config, a grammar error as one line."""
+    from omegaconf import OmegaConf
+
+    try:
+        return OmegaConf.from_dotlist(list(overrides))
+    except Exception as exc:  # omegaconf's grammar errors
+        raise ConfigError(f"bad override: {str(exc).splitlines()[0]}") from None
+
+
 def compose(overrides: Sequence[str] = (), config_name: str = "config"):
     """The composed config (an OmegaConf ``DictConfig``) for ``overrides``."""
     from hydra import compose as hydra_compose

@@ -28,7 +28,7 @@ def task_for(song: str) -> str:
 def _play_one(job: tuple[str, list[str]]) -> dict:
     from dexdrummer.config import compose
     from dexdrummer.errors import DexDrummerError
-    from dexdrummer.play import play
+    from dexdrummer.play_song import play
 
     song, overrides = job
     try:

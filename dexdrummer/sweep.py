@@ -219,7 +219,7 @@ def _planner_only(cfg, out: Path) -> dict:
     """The planner alone: `play`, written as an evaluation at frame 0 so the report reads it too."""
     from omegaconf import open_dict
 
-    from dexdrummer.play import play
+    from dexdrummer.play_song import play
 
     with open_dict(cfg):
         cfg.video = False

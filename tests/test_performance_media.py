@@ -272,18 +272,18 @@ def test_the_drummer_view_shows_both_stick_tips_at_every_hit_of_the_demo_song():
 # One place for a performance's outputs ----------------------------------------------------------
 
 def test_jobs_write_their_performances_through_dexdrummer_performance_not_the_play_command():
-    """Only the command (``play``, ``warn_if_long``) is imported from ``dexdrummer.play``; the record,
+    """Only the command (``play``, ``warn_if_long``) is imported from ``dexdrummer.play_song``; the record,
     metrics and files come from ``dexdrummer.performance``, the plan from ``dexdrummer.planning``."""
     offenders = []
     for path in [*(REPO / "dexdrummer").rglob("*.py"), *(REPO / "tests").rglob("*.py")]:
         for node in ast.walk(ast.parse(path.read_text())):
-            if isinstance(node, ast.ImportFrom) and node.module == "dexdrummer.play":
+            if isinstance(node, ast.ImportFrom) and node.module == "dexdrummer.play_song":
                 offenders += [f"{path.relative_to(REPO)}: {a.name}" for a in node.names
                               if a.name not in ("play", "warn_if_long")]
-            elif isinstance(node, ast.Import) and any(a.name == "dexdrummer.play" for a in node.names):
-                offenders.append(f"{path.relative_to(REPO)}: import dexdrummer.play")
+            elif isinstance(node, ast.Import) and any(a.name == "dexdrummer.play_song" for a in node.names):
+                offenders.append(f"{path.relative_to(REPO)}: import dexdrummer.play_song")
     assert not offenders, offenders
-    for module in ("agents/evaluate.py", "agents/ppo.py", "deploy/loop.py", "play.py"):
+    for module in ("agents/evaluate.py", "agents/ppo.py", "deploy/loop.py", "play_song.py"):
         assert "dexdrummer.performance" in (REPO / "dexdrummer" / module).read_text(), module
 
 

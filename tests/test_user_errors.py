@@ -194,7 +194,7 @@ def test_failed_runs_are_those_whose_last_attempt_left_an_error(tmp_path):
 
 def test_a_long_performance_is_announced_and_logs_its_progress(caplog, monkeypatch):
     from dexdrummer.envs.torchrl_env import load_task_config, make_env
-    from dexdrummer.play import warn_if_long
+    from dexdrummer.play_song import warn_if_long
 
     cfg = load_task_config(["song=exercise_60", "tempo_scale=30"], name="unimanual_exercise")  # 150 s
     with caplog.at_level("WARNING", logger="dexdrummer.play"):

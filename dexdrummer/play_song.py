@@ -4,6 +4,9 @@ Plan (hands, stick primitives, the CasADi arm optimiser), perform open loop in t
 simulation with the hands holding their grasp, and write to a run directory what every
 performance writes (``dexdrummer.performance``): ``metrics.json``, ``played.mid``,
 ``timeline.png``, ``played.wav``, ``video.mp4``, and the resolved ``config.yaml``.
+
+(Not ``dexdrummer/play.py``: importing a submodule sets the package's attribute of its name, which
+would hide the public ``dexdrummer.play`` function.)
 """
 
 from __future__ import annotations
@@ -13,7 +16,7 @@ import time
 
 from dexdrummer.performance.record import LONG_PERFORMANCE_S
 
-log = logging.getLogger(__name__)
+log = logging.getLogger("dexdrummer.play")  # the command's name, as its log lines have always said
 
 
 def _best_f1(n_hits: int, n_dropped: int) -> float:

@@ -1,0 +1,187 @@
+"""The stage's subcommands: ``env-info``, ``render-scene``, ``grasp-check`` and ``grasp-synth``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from dexdrummer.api import make_env
+from dexdrummer.config import split_own
+
+
+def _task_overrides(overrides: list[str]) -> tuple[list[str], dict[str, str]]:
+    """Splits ``task=NAME``/``task.KEY=V`` (hydra) from this command's own ``key=value`` options."""
+    own, hydra = split_own(overrides, ("out", "camera", "width", "height", "duration_s", "rate_hz", "grasp_mode",
+                                       "lift", "press", "mode"))
+    return hydra, own
+
+
+def cmd_env_info(args: argparse.Namespace) -> int:
+    hydra, _ = _task_overrides(args.overrides)
+    env = make_env(hydra)
+    cfg = env.base_env.cfg
+    obs = {k: list(env.observation_spec[k].shape) for k in env.base_env.task.observation_dims()}
+    info = {"task": cfg.name, "observation": obs, "observation_dim": int(env.observation_spec["observation"].shape[-1]),
+            "action_dim": int(env.action_spec.shape[-1]), "lookahead": cfg.lookahead,
+            "control_timestep": cfg.control_timestep, "physics_timestep": cfg.physics_timestep,
+            "info": {k: list(env.observation_spec["info", k].shape) for k in env.base_env.task.info_shapes()},
+            "episode_steps": env.base_env.task.n_steps}
+    if args.json:
+        print(json.dumps(info))
+    else:
+        print(f"{cfg.name}: observation {info['observation_dim']}, action {info['action_dim']}, "
+              f"{info['episode_steps']} steps of {cfg.control_timestep} s")
+        for k, shape in obs.items():
+            print(f"  {k:<18} {shape}")
+    return 0
+
+
+def cmd_render_scene(args: argparse.Namespace) -> int:
+    from dexdrummer.envs.render import DEFAULT_VIEWS, render_views, write_png
+    hydra, own = _task_overrides(args.overrides)
+    out = own.get("out", "scene.png")
+    env = make_env(hydra, transforms=False)
+    env.reset()
+    task = env.task
+    cameras = own["camera"].split(",") if "camera" in own else list(DEFAULT_VIEWS) + [task.camera_names()[-1]]
+    unknown = [c for c in cameras if c not in task.camera_names()]
+    if unknown:
+        from dexdrummer.config import ConfigError
+
+        raise ConfigError(f"unknown camera {', '.join(unknown)} (cameras: {', '.join(task.camera_names())})")
+    image = render_views(env.physics, cameras, int(own.get("width", 640)), int(own.get("height", 480)))
+    path = write_png(image, out)
+    print(f"wrote {path} ({', '.join(cameras)})")
+    return 0
+
+
+def cmd_grasp_check(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
+    from dexdrummer.config import ConfigError
+    from dexdrummer.envs.grasp_check import (DEFAULT_LIFT, DEFAULT_PRESS, RAMP_S,
+                                             check_finger_strokes, check_grasp)
+    from dexdrummer.envs.torchrl_env import load_task_config
+
+    hydra, own = _task_overrides(args.overrides)
+    mode = own.get("mode", "arm")
+    if mode not in ("arm", "fingers"):
+        raise ConfigError(f"grasp-check mode must be 'arm' or 'fingers', not {mode!r}")
+    cfg = load_task_config(hydra)
+    if mode == "fingers":
+        from dexdrummer.config import compose
+        from dexdrummer.planning.actions import finger_params
+
+        stroke = finger_params(compose(hydra))
+        rates = [_positive(own, "rate_hz", r) for r in own.get("rate_hz", "2,4").split(",")]
+        reports = check_finger_strokes(replace(cfg, grasp_mode="reactive"), rates_hz=rates,
+                                       duration_s=_positive(own, "duration_s", own.get("duration_s", 20.0)),
+                                       lift=float(own.get("lift", stroke.lift)), stroke=stroke)
+        if args.json:
+            print(json.dumps({"finger_strokes": [r.to_dict() for r in reports]}))
+            return 0
+        for r in reports:
+            print(f"{cfg.name} finger strokes at {r.rate_hz:g} Hz: tip {r.tip_peak_to_peak_mm} mm peak to peak, "
+                  f"{r.hits} hits in {r.cycles} cycles ({r.single_hit_cycles} with exactly one), impact "
+                  f"{r.impact_speed_mean} m/s, hold {r.hold_ratio}, max drift {r.max_drift_mm} mm, "
+                  f"finger contact {r.finger_contact_fraction}")
+        return 0
+    duration_s, rate_hz = (_positive(own, key, own.get(key, default)) for key, default in
+                           (("duration_s", 20.0), ("rate_hz", 2.0)))
+    if duration_s < RAMP_S + 1.0 / rate_hz:
+        raise ConfigError(f"duration_s must leave a strike after the {RAMP_S:g} s ramp: at least "
+                          f"{RAMP_S + 1.0 / rate_hz:g} s at rate_hz={rate_hz:g}, not {duration_s:g}")
+    lift, press = (_positive(own, key, own.get(key, default)) for key, default in
+                   (("lift", DEFAULT_LIFT), ("press", DEFAULT_PRESS)))
+    modes = own.get("grasp_mode", "reactive,fixed").split(",")
+    reports = [check_grasp(replace(cfg, grasp_mode=mode), duration_s, rate_hz, lift, press) for mode in modes]
+    if args.json:
+        print(json.dumps([r.to_dict() for r in reports]))
+        return 0
+    for r in reports:
+        print(f"{r.task} [{r.grasp_mode}] {r.duration_s:g} s of strikes at {r.rate_hz:g} Hz: hold ratio "
+              f"{r.hold_ratio}, max drift {r.max_drift_mm} mm, hits {r.hits} of {r.strikes} strikes "
+              f"({r.single_hit_strikes} with exactly one), impact speed {r.impact_speed_range} m/s")
+    return 0
+
+
+def _positive(own: dict, key: str, value) -> float:
+    """A positive number from a command's own option, or one clear error naming the key."""
+    from dexdrummer.config import ConfigError
+
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{key} must be a number, not {value!r}") from None
+    if not x > 0:
+        raise ConfigError(f"{key} must be positive, not {value!r}")
+    return x
+
+
+def _synthesis_targets(own: dict):
+    """``SynthesisTargets`` from grasp-synth's ``back_sides=middle:palm,ring:away`` and ``flex_margin=0.35``."""
+    from dexdrummer.config import ConfigError
+    from dexdrummer.envs.grasp_synth import SynthesisTargets
+
+    sides = {}
+    for item in filter(None, str(own.get("back_sides", "")).split(",")):
+        finger, _, side = item.partition(":")
+        sides[finger.strip()] = side.strip()
+    try:
+        margin = float(own.get("flex_margin", 0.0))
+    except ValueError:
+        raise ConfigError(f"flex_margin must be a number of radians, not {own['flex_margin']!r}") from None
+    try:
+        return SynthesisTargets(back_sides=sides, flex_margin=margin)
+    except ValueError as exc:
+        raise ConfigError(f"grasp-synth {exc}") from None
+
+
+def cmd_grasp_synth(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from dexdrummer.config import ConfigError, compose
+    from dexdrummer.envs import grasp_synth, grasp_trials
+    from dexdrummer.envs.torchrl_env import load_task_config
+    from dexdrummer.planning.actions import finger_params
+
+    own, hydra = split_own(args.overrides, ("out", "n_starts", "seed", "top", "back_sides", "flex_margin"))
+    cfg = load_task_config(hydra)
+    targets = _synthesis_targets(own)
+    out = Path(own.get("out", "conf/grasps/synthesised.yaml"))
+    if out.is_dir():
+        raise ConfigError(f"out={out} is a directory: give the grasp file's path")
+    try:
+        n_starts, seed, top = int(own.get("n_starts", 48)), int(own.get("seed", 0)), int(own.get("top", 12))
+    except ValueError:
+        raise ConfigError("n_starts, seed and top must be integers") from None
+    if n_starts < 1 or top < 1:
+        raise ConfigError("n_starts and top must be at least 1")
+    model = grasp_synth.GripModel(timestep=cfg.physics_timestep,
+                                  pad_torsion=grasp_trials.DEFAULT_SQUEEZE.get("pad_torsion"),
+                                  pad_rolling=grasp_trials.DEFAULT_SQUEEZE.get("pad_rolling"),
+                                  back_timeconst=grasp_trials.DEFAULT_SQUEEZE.get("back_timeconst"))
+    print(f"searching from {n_starts} starts (seed {seed}) ...", file=sys.stderr)
+    candidates = grasp_synth.synthesise(n_starts=n_starts, seed=seed, model=model, targets=targets)
+    stroke = finger_params(compose(hydra))
+    ranked = grasp_trials.rank(candidates, model, top=top, stroke=stroke,
+                               progress=lambda k, n: print(f"trial {k}/{n}", file=sys.stderr))
+    best, trial = ranked[0]
+    asks = "".join(f" {k}={own[k]}" for k in ("back_sides", "flex_margin") if k in own)
+    note = (f"Written by `dexdrummer grasp-synth n_starts={n_starts} seed={seed} top={top}{asks}` (task {cfg.name}, "
+            f"physics step {cfg.physics_timestep * 1000:g} ms): the best of {len(ranked)} candidates by trial score "
+            f"{trial.score:.1f}.")
+    text = grasp_trials.grasp_yaml(best, trial, grasp_trials.DEFAULT_SQUEEZE, note)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(text)
+    if args.json:
+        print(json.dumps([{"start": c.start, "cost": round(c.cost, 4), "gaps_mm": c.gaps_mm, **t.to_dict()}
+                          for c, t in ranked]))
+    else:
+        for c, t in ranked:
+            print(f"start {c.start:3d}: score {t.score:6.1f}, fingers {','.join(t.settled_fingers) or '-'}, wrist hold "
+                  f"{t.arm_hold} ({t.arm_drift_mm} mm), finger hold {t.finger_hold} ({t.finger_drift_mm} mm, "
+                  f"tip {t.finger_tip_p2p_mm} mm)")
+        print(f"wrote {out}")
+    return 0
