@@ -1,21 +1,22 @@
 """Hydra config composition for the jobs the CLI runs.
 
-The configs live in ``conf/`` at the repository root (``DEXDRUMMER_CONF``
-overrides where). Jobs compose them with overrides from the command line; a bad
-override or an impossible value is a ``ConfigError``: one line, exit 2.
+The configs live in ``conf/`` at the repository root and ship inside the wheel
+(``dexdrummer.paths`` finds them; ``DEXDRUMMER_CONF`` overrides where). Jobs
+compose them with overrides from the command line; a bad override or an
+impossible value is a ``ConfigError``: one line, exit 2.
 """
 
 from __future__ import annotations
 
 import collections.abc
 import dataclasses
-import os
 import types
 import typing
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 from dexdrummer.errors import DexDrummerError
+from dexdrummer.paths import conf_dir
 
 
 class ConfigError(DexDrummerError):
@@ -23,7 +24,7 @@ class ConfigError(DexDrummerError):
 
 
 def config_dir() -> Path:
-    path = Path(os.environ.get("DEXDRUMMER_CONF", Path(__file__).resolve().parents[1] / "conf"))
+    path = conf_dir()
     if not (path / "config.yaml").is_file():
         raise ConfigError(f"{path}: no config.yaml here (set DEXDRUMMER_CONF to the conf/ folder)")
     return path
@@ -71,6 +72,27 @@ def bracket_lists(override: str) -> str:
     if sep and key.lstrip("+") in LIST_KEYS and "," in value and not value.lstrip().startswith("["):
         return f"{key}=[{value}]"
     return override
+
+
+def split_own(overrides: Sequence[str], keys: Sequence[str]) -> tuple[dict[str, str], list[str]]:
+    """A command's own ``key=value`` options (those in ``keys``), and the rest for hydra."""
+    own, rest = {}, []
+    for o in overrides:
+        key, sep, value = o.partition("=")
+        if not sep:
+            raise ConfigError(f"expected KEY=VALUE, got {o!r}")
+        (own.__setitem__(key, value) if key in keys else rest.append(o))
+    return own, rest
+
+
+def dotlist(overrides: Sequence[str]):
+    """``key=value`` overrides as an OmegaConf config, a grammar error as one line."""
+    from omegaconf import OmegaConf
+
+    try:
+        return OmegaConf.from_dotlist(list(overrides))
+    except Exception as exc:  # omegaconf's grammar errors
+        raise ConfigError(f"bad override: {str(exc).splitlines()[0]}") from None
 
 
 def compose(overrides: Sequence[str] = (), config_name: str = "config"):

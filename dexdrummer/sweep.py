@@ -25,9 +25,10 @@ from pathlib import Path
 
 from dexdrummer.agents.runs import TrainingInterrupted
 from dexdrummer.config import ConfigError, composition_error, config_dir
+from dexdrummer.paths import sweeps_dir
 
 log = logging.getLogger(__name__)
-SWEEPS_DIR = Path(__file__).resolve().parents[1] / "sweeps"
+SWEEPS_DIR = sweeps_dir()
 
 
 def sweep_names() -> list[str]:
@@ -218,7 +219,7 @@ def _planner_only(cfg, out: Path) -> dict:
     """The planner alone: `play`, written as an evaluation at frame 0 so the report reads it too."""
     from omegaconf import open_dict
 
-    from dexdrummer.play import play
+    from dexdrummer.play_song import play
 
     with open_dict(cfg):
         cfg.video = False
