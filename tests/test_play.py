@@ -23,7 +23,7 @@ def test_play_writes_metrics_midi_timeline_video_and_config(tmp_path, capsys):
     for key in ("precision", "recall", "f1", "per_piece", "mean_abs_timing_error_s", "stick_hold_ratio",
                 "stick_tip_trajectory_error_m", "arm_energy", "max_arm_speed_ratio", "arm_speed_over_limit"):
         assert key in m
-    # The planner plays the exercise's first four strokes exactly (deterministic; the README's table).
+    # The planner plays the exercise's first four strokes exactly (deterministic; docs/planner.md's table).
     assert m["n_reference"] == m["n_played"] == m["n_matched"] == 4
     assert m["f1"] == 1.0 and m["stick_hold_ratio"] == 1.0
     assert m["arm_energy"] > 0 and m["stick_tip_trajectory_error_m"] < 0.05
@@ -107,11 +107,11 @@ def test_play_with_a_shipped_policy_writes_what_play_writes_and_plays_better_tha
     """``play policy=FILE``: the policy on top of the planner, scored and written as ``play`` is."""
     common = ["song=jazz_hard", "task=bimanual_song", "video=false", "progress=false"]
     assert main(["play", *common, f"out={tmp_path / 'planner'}"]) == 0
-    # jazz_hard_separate: the reactive grasp's residual that plays today's plan best (README, Training)
+    # jazz_hard_separate: the reactive grasp's residual that plays today's plan best (docs/training.md)
     assert main(["play", *common, "policy=policies/jazz_hard_separate.pt", f"out={tmp_path / 'policy'}"]) == 0
     planner, policy = (tmp_path / "planner", tmp_path / "policy")
     assert sorted(p.name for p in planner.iterdir()) == sorted(p.name for p in policy.iterdir())
     a, b = (json.loads((d / "metrics.json").read_text()) for d in (planner, policy))
     assert b["checkpoint"] == "policies/jazz_hard_separate.pt" and b["n_reference"] == a["n_reference"]
-    # The shipped residual policy plays more of the song than the planner alone (README, Training).
+    # The shipped residual policy plays more of the song than the planner alone (docs/training.md).
     assert b["stick_hold_ratio"] == 1.0 and b["n_matched"] > a["n_matched"] and b["f1"] > a["f1"]

@@ -248,7 +248,7 @@ def test_only_a_child_of_the_sweep_watches_it(monkeypatch):
     assert not sweep._watching
 
 
-# Measured on this two-core machine (README, "Sweeps and the report"): training frames/s, and the
+# Measured on this two-core machine (docs/sweeps_and_report.md): training frames/s, and the
 # minutes a run spends outside training (start-up, evaluations, the last evaluation's video). The
 # two-drum rate is the residual sweep's (160-190 frames/s, 48 min for its four runs), the exercise's
 # the finger_vs_arm sweep's (194 frames/s, 71 min for 24 runs), all three on two environments; the

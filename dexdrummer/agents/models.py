@@ -31,8 +31,8 @@ class GroupedPolicyNet(nn.Module):
     Why: with the reactive grasp the fingers explore with a std 20x below the arm's (a wider one
     drops the stick), so a shared network's step that moves the fingers' mean a little is a large
     KL, and the KL-steered learning rate, set by the fingers, starved the arm: on the full kit the
-    policy's rate sat at 1e-7-9e-6 with the fingers against 7e-7-2e-4 without them (README,
-    Training). Apart, each group has its own parameters, and ``PPOLearner`` its own learning rate.
+    policy's rate sat at 1e-7-9e-6 with the fingers against 7e-7-2e-4 without them (docs/training.md).
+    Apart, each group has its own parameters, and ``PPOLearner`` its own learning rate.
     The paper's controller is two policies too: a residual on the arm, a dexterous one on the fingers.
     """
 

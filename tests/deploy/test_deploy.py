@@ -241,7 +241,7 @@ def test_the_closed_loop_plays_a_short_song_on_the_twin_and_scores_it(deployed):
 @pytest.mark.slow
 def test_the_timing_summary_has_period_latency_and_overrun_figures(deployed):
     timing = json.loads((deployed / "timing.json").read_text())
-    assert timing["period_target_ms"] == 50  # the figures themselves are measured, never asserted (DEVELOPERS.md)
+    assert timing["period_target_ms"] == 50  # the figures themselves are measured, never asserted (DEVELOPERS.md, "Testing")
     # ... but they must be the figures of the ticks logged in timing.csv.
     with open(deployed / "timing.csv") as f:
         rows = list(csv.DictReader(f))

@@ -31,7 +31,7 @@ def test_the_search_from_the_shipped_grips_start_finds_its_contacts(model):
     """Start 61 of seed 1, which wrote the grasp file, finds a grip with its contacts: every finger
     on the shaft, each at the file's place along it, nothing sunk in. Not its joint angles: the
     search's solutions form a manifold (25 variables, 17 asks), and which point of it a start
-    reaches follows the path, which 1e-12 on the start changes (DEVELOPERS.md)."""
+    reaches follows the path, which 1e-12 on the start changes (docs/notes/developers_log.md)."""
     c = grasp_synth.synthesise(seed=1, starts=[61], model=model)[0]
     g = grasp_lib.load_grasp("five_finger")
     ax = g.axis_in_palm
@@ -63,7 +63,7 @@ def test_the_grip_settles_on_the_stage_with_the_back_fingers_on_the_stick(uniman
     env.reset()
     task = env.task
     # Thumb, index, middle and ring on the stick; the little finger, on its stiff back-finger servo
-    # with 0.15 N m, settles just off it (grasp_trials.DEFAULT_SQUEEZE; DEVELOPERS.md).
+    # with 0.15 N m, settles just off it (grasp_trials.DEFAULT_SQUEEZE; docs/notes/developers_log.md).
     assert task.finger_contacts(env.physics)[0].tolist()[:4] == [True] * 4
     assert task.settled.settle_move_m[0] < 0.005
     # The squeeze is a torque, not a servo error of milliradians: at rest no flexion servo pulls

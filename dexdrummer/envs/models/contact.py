@@ -32,7 +32,7 @@ GRIP = dict(condim=6, friction=(1.0, 0.01, 0.005), solref=(0.002, 1.0), solimp=(
 def grip_solref(timestep: float) -> tuple[float, float]:
     """The hand-stick contacts' solref for a physics step: the stiffest MuJoCo accepts (it clamps
     the time constant to twice the step). Stiffer pads creep less: a 0.5 ms step with 1 ms pads
-    took grasp-check's drift over 20 s from 16.9 to 5.8 mm (DEVELOPERS.md)."""
+    took grasp-check's drift over 20 s from 16.9 to 5.8 mm (docs/notes/developers_log.md)."""
     return (2.0 * timestep, GRIP["solref"][1])
 
 
@@ -72,7 +72,7 @@ CYMBAL = dict(condim=3, friction=(0.4, 0.005, 0.0001), solref=(0.006, 0.3), soli
 # on the five-finger grip noslip was 80 % of mj_step (the exercise played at 135 control steps/s
 # with 5, 252 with 1, 323 with 0), and 1 holds as 5 did (play-all held 1.0 on all 22, Hard F1
 # 0.86-1.0, arm strokes drift 8.2-9.5 mm against 8.3-9.5 mm, finger strokes 4.6-5.6 mm at 2 Hz),
-# where 0 let the arm strokes drift 10.7 mm and lose two of 38 strikes (DEVELOPERS.md).
+# where 0 let the arm strokes drift 10.7 mm and lose two of 38 strikes (docs/notes/developers_log.md).
 PHYSICS_OPTIONS = dict(timestep=0.001, integrator="implicitfast", cone="elliptic", noslip_iterations=1,
                        impratio=1)
 
