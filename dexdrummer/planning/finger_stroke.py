@@ -25,36 +25,9 @@ from typing import Mapping
 
 import numpy as np
 
-FINGERS = ("thumb", "index", "middle", "ring", "little")  # the names a stroke's settings may use
+from dexdrummer.description.hand import FINGERS, FingerJoints  # noqa: F401 - the names a stroke's settings may use
+
 MAX_FINGER_LEAD_S = 0.1
-
-
-@dataclass(frozen=True)
-class FingerJoints:
-    """Where a hand's fingers sit in its joint order (the hand model's joint names): plain data
-    the caller passes, so the strokes need no hand model."""
-
-    flexion: Mapping[str, tuple[int, ...]]  # each finger's flexion joints, proximal first
-    finger_of_joint: tuple[int, ...]  # each joint's finger, an index into ``FINGERS``
-
-    @property
-    def n_joints(self) -> int:
-        return len(self.finger_of_joint)
-
-    def check(self, params: "FingerStrokeParams") -> None:
-        """A ValueError unless ``params`` (and its fast form) names only fingers of this hand,
-        each with one offset or one per flexion joint."""
-        forms = [("", params)] + ([("fast.", params.fast_form())] if params.fast else [])
-        for prefix, form in forms:
-            for side in ("strike", "top"):
-                for finger, rad in dict(getattr(form, side)).items():
-                    n = len(self.flexion.get(finger, ()))
-                    if n == 0:
-                        raise ValueError(f"finger stroke {prefix}{side}: this hand has no {finger} finger "
-                                         f"(it has {', '.join(self.flexion)})")
-                    if np.atleast_1d(np.asarray(rad, dtype=np.float64)).size not in (1, n):
-                        raise ValueError(f"finger stroke {prefix}{side}.{finger}: one offset or one per flexion "
-                                         f"joint ({n}), not {rad}")
 
 
 @dataclass(frozen=True)
@@ -137,6 +110,8 @@ def joint_weights(params: FingerStrokeParams, hand: FingerJoints) -> tuple[np.nd
     for side in (params.strike, params.top):
         w = np.zeros(hand.n_joints)
         for finger, rad in dict(side).items():
+            if finger not in hand.flexion:  # a finger the hand lacks, with offsets of 0 (check)
+                continue
             # One offset for all of a finger's flexion joints, or one per joint (proximal first).
             w[list(hand.flexion[finger])] = np.asarray(rad, dtype=np.float64)
         out.append(w)

@@ -25,8 +25,8 @@ from dataclasses import dataclass
 import numpy as np
 from dm_control import composer, mjcf
 
+from dexdrummer.description.hand import HandModel
 from dexdrummer.envs.models import contact
-from dexdrummer.planning.finger_stroke import FingerJoints
 
 PALM_Z = 0.0738  # palm frame above the mount
 PHALANX_RADIUS = 0.010
@@ -72,22 +72,43 @@ FINGERS: dict[int, tuple[JointSpec, ...]] = {
 JOINT_NAMES: tuple[str, ...] = tuple(j.name for f in sorted(FINGERS) for j in FINGERS[f])
 N_JOINTS = len(JOINT_NAMES)  # 20
 FINGER_NAMES = {1: "thumb", 2: "index", 3: "middle", 4: "ring", 5: "little"}
+FINGER_NUMBER = {name: f for f, name in FINGER_NAMES.items()}
+# Hand links whose contact with the stick is sensed: the thumb's distal link (with its pad), then the
+# middle phalanx and distal link of each finger, which is where a wrapped finger meets the shaft.
+GRIP_LINKS = ("1_4", "2_3", "2_4", "3_3", "3_4", "4_3", "4_4", "5_3", "5_4")
+# The fact sheet's joint torques (robot_specs.md 2d; a third-party listing, unverified): what a
+# joint holds continuously, and its peak.
+RATED_TORQUE, STALL_TORQUE = 0.4, 2.0
+
+
+def hand_model(fingers: tuple[int, ...] = tuple(sorted(FINGERS)), name: str = "dg5f",
+               title: str = "DG-5F") -> HandModel:
+    """The ``HandModel`` of a DG-5F with the fingers ``fingers`` (1 thumb .. 5 little; all five by
+    default): its joints in the vendor's order, those fingers' grip links, the thumb-index pinch."""
+    specs = [(k, j) for k, f in enumerate(fingers) for j in FINGERS[f]]
+    return HandModel(
+        name=name, title=title, joint_names=tuple(j.name for _, j in specs),
+        finger_names=tuple(FINGER_NAMES[f] for f in fingers), finger_of_joint=tuple(k for k, _ in specs),
+        flex_mask=tuple(j.kind == "flex" for _, j in specs), pinch_fingers=("thumb", "index"),
+        back_fingers=tuple(FINGER_NAMES[f] for f in fingers if f >= 3),
+        grip_links=tuple(link for link in GRIP_LINKS if int(link[0]) in fingers),
+        rated_torque=RATED_TORQUE, stall_torque=STALL_TORQUE, default_grip="five_finger")
+
+
+DG5F_MODEL = hand_model()
+# The DG-5F without its little finger (16 joints, 4 fingers): a reduced hand that tests that the
+# stage, its observations and the planner take the hand from its model.
+DG5F_NO_LITTLE_MODEL = hand_model((1, 2, 3, 4), name="dg5f_no_little", title="DG-5F without the little finger")
 BACK_FINGERS = (3, 4, 5)  # middle, ring, little: those that close round the butt
 # What the finger strokes need of the hand, in its joint order: each finger's flexion joints (the
 # thumb's 1_3 and 1_4, the _2, _3 and _4 of the others) and each joint's finger (0 thumb .. 4 little).
-STROKE_FINGERS = FingerJoints(
-    flexion={FINGER_NAMES[f]: tuple(JOINT_NAMES.index(j.name) for j in FINGERS[f] if j.kind == "flex")
-             for f in sorted(FINGERS)},
-    finger_of_joint=tuple(k for k, f in enumerate(sorted(FINGERS)) for _ in FINGERS[f]))
+STROKE_FINGERS = DG5F_MODEL.stroke_fingers
 
 # Servo recipe (grasp_probe.md, round two).
 POSE_KP, POSE_KV, POSE_FORCE = 30.0, 0.3, 3.0
 FLEX_KP, FLEX_KV = 20.0, 0.2
 FLEX_FORCE = {1: 0.8, 2: 0.8, 3: 0.15, 4: 0.15, 5: 0.15}
 RELOCK_KP, RELOCK_FORCE_SCALE = 50.0, 1.5
-# The fact sheet's joint torques (robot_specs.md 2d; a third-party listing, unverified): what a
-# joint holds continuously, and its peak.
-RATED_TORQUE, STALL_TORQUE = 0.4, 2.0
 
 _AXES = {"x": np.array([1.0, 0, 0]), "y": np.array([0, 1.0, 0]), "z": np.array([0, 0, 1.0])}
 _MIRROR = np.array([1.0, -1.0, 1.0])
@@ -100,13 +121,20 @@ def _pad(finger: int) -> tuple[tuple[float, float, float], tuple[float, float, f
     return (PHALANX_RADIUS + 0.001 - 0.004, 0.0, 0.013), (0.004, 0.011, 0.014)
 
 
-class DG5F(composer.Entity):
-    """A DG-5F hand. ``side`` is ``"right"`` or ``"left"`` (mirrored)."""
+def _finger_number(finger: int | str) -> int:
+    return FINGER_NUMBER[finger] if isinstance(finger, str) else int(finger)
 
-    def _build(self, side: str = "right", name: str | None = None):
+
+class DG5F(composer.Entity):
+    """A DG-5F hand. ``side`` is ``"right"`` or ``"left"`` (mirrored); ``model`` says which fingers
+    it has (``DG5F_MODEL``: all five; a reduced model builds only its own)."""
+
+    def _build(self, side: str = "right", name: str | None = None, model: HandModel = DG5F_MODEL):
         if side not in ("right", "left"):
             raise ValueError(f"side must be 'right' or 'left', not {side!r}")
         self.side = side
+        self.model = model
+        self._fingers = tuple(FINGER_NUMBER[f] for f in model.finger_names)
         m = _MIRROR if side == "left" else np.ones(3)
         axis_sign = np.array([-1.0, 1.0, -1.0]) if side == "left" else np.ones(3)
         self._mjcf_root = mjcf.RootElement(model=name or f"dg5f_{side}")
@@ -134,7 +162,7 @@ class DG5F(composer.Entity):
 
         self._joints, self._actuators, self._tips, self._pads, self._touch = [], [], {}, {}, {}
         self._bodies = {}
-        for f in sorted(FINGERS):
+        for f in self._fingers:
             parent = palm
             for k, spec in enumerate(FINGERS[f]):
                 body = parent.add("body", name=f"link_{spec.name}", pos=tuple(np.asarray(spec.pos) * m))
@@ -186,21 +214,22 @@ class DG5F(composer.Entity):
     def palm_site(self):
         return self._palm_site
 
-    def tip_site(self, finger: int):
-        return self._tips[finger]
+    def tip_site(self, finger: int | str):
+        """The fingertip site of ``finger`` (1 thumb .. 5 little, or its name)."""
+        return self._tips[_finger_number(finger)]
 
     def body(self, joint_name: str):
         """The link moved by ``rj_dg_<joint_name>``, e.g. ``body("2_3")`` (index middle phalanx)."""
         return self._bodies[joint_name]
 
-    def link_geoms(self, finger: int) -> list:
-        """The collision geoms on finger ``finger``'s links (1 thumb .. 5 little), its pad included."""
-        return [g for spec in FINGERS[finger] for g in self._bodies[spec.name].find_all("geom", immediate_children_only=True)]
+    def link_geoms(self, finger: int | str) -> list:
+        """The collision geoms on finger ``finger``'s links (1 thumb .. 5 little, or its name), its pad included."""
+        return [g for spec in FINGERS[_finger_number(finger)] for g in self._bodies[spec.name].find_all("geom", immediate_children_only=True)]
 
     def soften_back_fingers(self, physics, timeconst: float) -> np.ndarray:
         """Gives the back fingers' links yielding contacts with the stick in ``physics`` (compiled
         from a model holding this hand; ``contact.soften_contacts``); their geom ids."""
-        ids = np.array([physics.bind(g).element_id for f in BACK_FINGERS for g in self.link_geoms(f)])
+        ids = np.array([physics.bind(g).element_id for f in self.model.back_fingers for g in self.link_geoms(f)])
         contact.soften_contacts(physics.model.ptr, ids, timeconst)
         return ids
 
