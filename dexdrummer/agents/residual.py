@@ -2,7 +2,7 @@
 around the settled grasp.
 
 ``ResidualAction`` is an inverse transform, so the policy stays a plain MLP with outputs in
-[-1, 1]. Per hand, the policy gives 7 arm values (and, with the reactive grasp, 20 finger
+[-1, 1]. Per hand, the policy gives 7 arm values (and, with the reactive grasp, one per hand joint, finger
 values); the stage receives absolute joint targets:
 
 - ``control=residual``: arm target = planner's nominal command at this step + ``arm_scale`` rad
@@ -35,9 +35,10 @@ class ResidualAction(Transform):
             included), in radians; (S, T, n_hands, 7) for a ``StageBatch`` of S stages, one
             plan each.
         start: (n_hands, 7) the starting arm posture ((S, n_hands, 7) for S stages).
-        hand_targets: (T, n_hands, 20) the planner's finger targets per control step (the reactive
-            grasp; (S, T, n_hands, 20) for S stages), or None (the fixed grasp: no finger actions).
-        arm_range, hand_range: (n_hands, 7 | 20, 2) the servos' control ranges (for normalising).
+        hand_targets: (T, n_hands, J) the planner's finger targets per control step, J the hand's
+            joints (``HandModel.n_joints``; the reactive grasp; (S, T, n_hands, J) for S stages), or
+            None (the fixed grasp: no finger actions).
+        arm_range, hand_range: (n_hands, 7 | J, 2) the servos' control ranges (for normalising).
     """
 
     def __init__(self, nominal: np.ndarray, start: np.ndarray, hand_targets: np.ndarray | None,
@@ -69,7 +70,7 @@ class ResidualAction(Transform):
             hand_base = np.clip(2 * (hand_targets - hlo) / (hhi - hlo) - 1, -1.0, 1.0)
             self.register_buffer("_hand_base", torch.as_tensor(hand_base, dtype=torch.float32))
             self.register_buffer("_hand_gain", torch.as_tensor(2 * hand_scale / (hhi - hlo), dtype=torch.float32))
-        self.per_hand = 7 + (20 if self.reactive else 0)
+        self.per_hand = 7 + (hand_targets.shape[-1] if self.reactive else 0)
         n = base.shape[0]
         self._stage_index = torch.arange(n)
         self._steps = torch.zeros(n, dtype=torch.long)  # control steps since each stage's reset (state, not a parameter)

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from dexdrummer.config import ConfigError, typed
+from dexdrummer.description.panda import N_JOINTS as ARM_JOINTS
 
 DRIVES = ("finger", "arm")
 LR_SCHEDULES = ("constant", "linear", "cosine", "adaptive")
@@ -159,20 +160,22 @@ class AgentConfig:
         left = 1.0 - done if self.lr_schedule == "linear" else 0.5 * (1.0 + math.cos(math.pi * done))
         return self.lr_end + (self.lr - self.lr_end) * left
 
-    def init_log_stds(self, n_hands: int, reactive: bool) -> list[float]:
-        """The policy's initial log-std per action dimension: per hand 7 arm values
-        (``init_log_std``) and, with the reactive grasp, 20 finger values (``finger_init_log_std``,
-        null: the same as the arm's), in the order of ``ResidualAction``."""
+    def init_log_stds(self, n_hands: int, reactive: bool, hand_joints: int) -> list[float]:
+        """The policy's initial log-std per action dimension: per hand the arm's values
+        (``init_log_std``) and, with the reactive grasp, one per joint of the hand (``hand_joints``,
+        ``HandModel.n_joints``; ``finger_init_log_std``, null: the same as the arm's), in the order
+        of ``ResidualAction``."""
         fingers = self.init_log_std if self.finger_init_log_std is None else self.finger_init_log_std
-        return n_hands * ([self.init_log_std] * 7 + ([fingers] * 20 if reactive else []))
+        return n_hands * ([self.init_log_std] * ARM_JOINTS + ([fingers] * hand_joints if reactive else []))
 
-    def action_groups(self, n_hands: int, reactive: bool) -> list[str] | None:
+    def action_groups(self, n_hands: int, reactive: bool, hand_joints: int) -> list[str] | None:
         """The policy network of each action dimension (``models.make_actor``'s ``groups``): with
-        ``finger_policy=separate`` and the reactive grasp ``"arm"`` for each hand's 7 and
-        ``"fingers"`` for its 20, in the order of ``ResidualAction``; otherwise None (one network)."""
+        ``finger_policy=separate`` and the reactive grasp ``"arm"`` for each hand's arm joints and
+        ``"fingers"`` for its ``hand_joints``, in the order of ``ResidualAction``; otherwise None
+        (one network)."""
         if self.finger_policy != "separate" or not reactive:
             return None
-        return n_hands * (["arm"] * 7 + ["fingers"] * 20)
+        return n_hands * (["arm"] * ARM_JOINTS + ["fingers"] * hand_joints)
 
     def frames_for(self, n_hands: int) -> int:
         """The run's length: ``total_frames``, or the paper's 60M bimanual / 40M unimanual."""
@@ -206,9 +209,9 @@ def make_policy(agent: AgentConfig, task_cfg, obs_dim: int, act_dim: int):
     (what training builds, and what a checkpoint's weights load into)."""
     from dexdrummer.agents.models import make_actor
 
-    reactive = task_cfg.grasp_mode == "reactive"
-    return make_actor(obs_dim, act_dim, agent.cells, agent.init_log_stds(task_cfg.n_hands, reactive),
-                      agent.action_groups(task_cfg.n_hands, reactive))
+    reactive, hand_joints = task_cfg.grasp_mode == "reactive", task_cfg.hand_model.n_joints
+    return make_actor(obs_dim, act_dim, agent.cells, agent.init_log_stds(task_cfg.n_hands, reactive, hand_joints),
+                      agent.action_groups(task_cfg.n_hands, reactive, hand_joints))
 
 
 def reward_config(cfg, agent: AgentConfig) -> dict[str, Any]:

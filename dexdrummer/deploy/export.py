@@ -144,7 +144,7 @@ def _policy_from_checkpoint(state: dict):
     agent = agent_config(run_cfg)
     _, task_cfg, _ = task_configs(run_cfg)
     weights = state["actor"]
-    groups = agent.action_groups(task_cfg.n_hands, task_cfg.grasp_mode == "reactive")
+    groups = agent.action_groups(task_cfg.n_hands, task_cfg.grasp_mode == "reactive", task_cfg.hand_model.n_joints)
     first = weights.get("module.0.module.0.0.weight" if groups is None else "module.0.module.0.nets.arm.0.weight")
     last = [k for k in weights if k.endswith(".weight")][-1]
     if first is None:
@@ -175,7 +175,7 @@ def export_policy(checkpoint, path) -> Path:
     if loc.shape != (obs_dim,):
         raise ExportError(f"the normaliser's statistics have shape {tuple(loc.shape)}, the policy takes {obs_dim}")
     n = task_cfg.n_hands
-    sizes = observation_dims(n, task_cfg.lookahead)
+    sizes = observation_dims(n, task_cfg.lookahead, task_cfg.hand_model.n_joints)
     if sum(sizes.values()) != obs_dim:
         raise ExportError(f"the policy takes {obs_dim} observations, its task {task_cfg.name} gives "
                           f"{sum(sizes.values())}")

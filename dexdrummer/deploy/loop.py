@@ -171,7 +171,7 @@ class ResidualMap:
             self.arm_scale = 0.0 if control == "planner_only" else float(agent["arm_scale"])
         self.hand_scale = float(agent["hand_scale"])
         self.arm_range, self.hand_range = stage.arm_range, stage.hand_range
-        self.per_hand = 7 + (20 if self.reactive else 0)
+        self.per_hand = 7 + (self.hand_range.shape[1] if self.reactive else 0)  # the hand model's joints
 
     def targets(self, sent: int, action) -> tuple[np.ndarray, np.ndarray]:
         """Targets of the command after ``sent`` commands (the plan's command ``sent + 1``)."""

@@ -2,9 +2,9 @@
 
 ``Robot`` is the interface (a ``typing.Protocol``); ``SimTwinRobot`` implements it on the
 twin of the policy's task (``dexdrummer.deploy.camera.make_twin_env``), standing in for the
-Panda, the DG-5F hand and the RealSense:
+Panda, the hand (the task's ``HandModel``) and the RealSense:
 
-- ``read_state()``: the joint readings, ``arm_q`` (n_hands, 7) and ``hand_q`` (n_hands, 20) in
+- ``read_state()``: the joint readings, ``arm_q`` (n_hands, 7) and ``hand_q`` (n_hands, hand joints) in
   radians, with Gaussian noise of ``noise_std`` rad, and the robot's clock ``time_s``.
 - ``send_targets(arm_q, hand_q)``: joint targets in radians. The robot's own PD (100 Hz) takes
   them from there. The twin delays the command stream by ``latency_s`` of simulated time (the
@@ -44,7 +44,7 @@ class RobotError(DexDrummerError):
 
 @dataclass(frozen=True)
 class RobotState:
-    """Joint readings: ``arm_q`` (n_hands, 7), ``hand_q`` (n_hands, 20) radians, at ``time_s`` (robot clock)."""
+    """Joint readings: ``arm_q`` (n_hands, 7), ``hand_q`` (n_hands, hand joints) radians, at ``time_s`` (robot clock)."""
 
     arm_q: np.ndarray
     hand_q: np.ndarray
@@ -274,8 +274,9 @@ class SimTwinRobot:
         parts = [self.task.normalise_arm(arm_q)]
         if self._reactive:
             hand_q = np.asarray(hand_q, dtype=np.float64)
-            if hand_q.shape != (self.n_hands, 20):
-                raise RobotError(f"hand targets of shape {hand_q.shape}: expected ({self.n_hands}, 20)")
+            n = self.task.hand_model.n_joints
+            if hand_q.shape != (self.n_hands, n):
+                raise RobotError(f"hand targets of shape {hand_q.shape}: expected ({self.n_hands}, {n})")
             parts.append(self.task.normalise_hand(hand_q))
         return np.clip(np.concatenate(parts, axis=1).reshape(-1), -1.0, 1.0)
 
@@ -311,7 +312,7 @@ class SimTwinRobot:
         """Hold the arm where it is now, the fingers at their last targets, effective at once."""
         arm = self.physics.data.qpos[self._arm_qadr].copy()
         hand = self._ctrl_targets()[1] if self._reactive else None
-        action = self._action(arm, hand if hand is not None else np.zeros((self.n_hands, 20)))
+        action = self._action(arm, hand if hand is not None else np.zeros((self.n_hands, self.task.hand_model.n_joints)))
         self._hold_action = action
         # Robot-side: no command latency. Set the servos and the delay line to the hold.
         self.physics.data.ctrl[:] = self._ctrl_of(action)

@@ -6,6 +6,8 @@ from dataclasses import dataclass, field
 from typing import Any, Mapping
 
 from dexdrummer.config import ConfigError, typed
+from dexdrummer.envs.models.hands import DEFAULT_HAND, check_hand_name
+from dexdrummer.envs.models.hands import hand_model as model_of_hand
 from dexdrummer.planning.actions import STROKES
 from dexdrummer.planning.hands import HandCosts
 from dexdrummer.planning.primitives import PrimitiveParams
@@ -49,6 +51,8 @@ class TaskConfig:
     cymbal_strike_press: float | None = 0.025  # ... and below a cymbal (None: strike_press)
     piece_strike_press: Mapping[str, float] = field(default_factory=dict)  # per piece, over both
     debounce_s: float = 0.03
+    hand: str = DEFAULT_HAND  # envs/models/hands.py: HANDS
+    # conf/grasps/ (five_finger is the default hand's default grip, HandModel.default_grip)
     grasp: str = "five_finger"
     grasp_mode: str = "reactive"  # or "fixed": finger targets frozen at the settled grasp
     stroke: str = "arm"  # conf/planner: stroke; "fingers" holds the grip with its finger_stroke servo settings
@@ -62,6 +66,7 @@ class TaskConfig:
     hands: HandCosts = field(default_factory=HandCosts)  # conf/planner: hands
 
     def __post_init__(self) -> None:
+        check_hand_name(self.hand)  # one line of its own, before the rest: an unknown hand builds nothing
         problems = []
         if self.n_hands not in (1, 2):
             problems.append(f"n_hands must be 1 or 2, not {self.n_hands}")
@@ -93,6 +98,11 @@ class TaskConfig:
                             f"{self.control_timestep:g}] s, not {self.primitives.strike_lead_s:g}")
         if problems:
             raise ConfigError("task: " + "; ".join(problems))
+
+    @property
+    def hand_model(self):
+        """The ``HandModel`` (``dexdrummer.description.hand``) of the task's hand."""
+        return model_of_hand(self.hand)
 
     @property
     def n_substeps(self) -> int:

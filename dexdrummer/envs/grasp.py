@@ -14,7 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from dexdrummer.envs.models import dg5f
+from dexdrummer.description.hand import FINGERS, HandModel
+from dexdrummer.envs.models.hands import default_hand_model, hand_model
 from dexdrummer.planning.actions import STROKES
 
 CONF_DIR = Path(__file__).resolve().parents[2] / "conf" / "grasps"  # not "grasp": that is the root shortcut grasp=reactive/fixed
@@ -22,9 +23,10 @@ CONF_DIR = Path(__file__).resolve().parents[2] / "conf" / "grasps"  # not "grasp
 
 @dataclass(frozen=True)
 class GraspSpec:
-    """A right-hand grasp; ``mirrored()`` gives the left hand's."""
+    """A right-hand grasp; ``mirrored()`` gives the left hand's. Its joints and per-finger tuples are
+    in the order of its hand's ``HandModel`` (``hand``; None: the default hand)."""
 
-    hand_qpos: np.ndarray  # (20,) in dg5f.JOINT_NAMES order
+    hand_qpos: np.ndarray  # (n_joints,) in the hand model's joint order
     fulcrum_in_palm: np.ndarray  # (3,)
     axis_in_palm: np.ndarray  # (3,) unit, butt to tip
     # How the fingers squeeze. "relock" (the grasp probe's recipe): close with flexion targets
@@ -58,7 +60,7 @@ class GraspSpec:
     back_timeconst: float | None = None
     # The squeeze, servo gains and back-finger contacts the hand takes for finger strokes (the grip
     # file's ``finger_stroke`` block: (key, value) pairs of ``FINGER_STROKE_KEYS``), where they
-    # differ from the arm strokes'. The DG-5F's driver sets gains at run time, as a drummer holds
+    # differ from the arm strokes'. The hand's driver sets gains at run time, as a drummer holds
     # the butt firmly for arm strokes and lets the back fingers follow the stick for finger strokes.
     # A rubber pad is stiffer pressed hard than touched lightly, and MuJoCo's contacts are linear,
     # so each stroke takes the stiffness of its load: the back fingers' contacts yield where they
@@ -72,6 +74,12 @@ class GraspSpec:
     still_window_s: float = 0.1
     held_radius: float = 0.02
     name: str = "matched"
+    hand: HandModel | None = None
+
+    @property
+    def hand_model(self) -> HandModel:
+        """The hand this grasp is for."""
+        return self.hand if self.hand is not None else default_hand_model()
 
     def mirrored(self) -> "GraspSpec":
         flip = np.array([1.0, -1.0, 1.0])
@@ -95,7 +103,11 @@ class GraspSpec:
         return np.stack([x, np.cross(z, x), z], axis=1)
 
 
-def load_grasp(name: str = "five_finger") -> GraspSpec:
+def load_grasp(name: str = "five_finger", hand: HandModel | str | None = None) -> GraspSpec:
+    """The grip file ``name`` (conf/grasps/NAME.yaml, or a path) for ``hand`` (a ``HandModel``, a
+    hand's name, or None: the default hand). Its ``hand_qpos`` must name every joint of the hand
+    (a hand without some of the file's joints ignores them); its per-finger lists give one value per
+    finger of ``FINGERS`` (thumb .. little), of which the hand takes its own fingers'."""
     import yaml
 
     from dexdrummer.config import ConfigError
@@ -106,13 +118,14 @@ def load_grasp(name: str = "five_finger") -> GraspSpec:
         q = data.pop("hand_qpos")
     except (OSError, yaml.YAMLError, AttributeError, KeyError):
         raise ConfigError(f"grasp {name!r}: no readable grasp file at {path} (with a hand_qpos table)") from None
-    missing = [n for n in dg5f.JOINT_NAMES if n not in q]
+    hand = hand_model(hand) if isinstance(hand, str) else hand or default_hand_model()
+    missing = [n for n in hand.joint_names if n not in q]
     if missing:
         raise ConfigError(f"{path}: hand_qpos lacks joints {missing}")
     squeeze = data.pop("squeeze", "relock")
     if squeeze not in ("relock", "torque"):
         raise ConfigError(f"{path}: squeeze must be 'relock' or 'torque', not {squeeze!r}")
-    _check_servo_settings(path, data, "")
+    _check_servo_settings(path, data, "", hand)
     for key in ("pad_torsion", "pad_rolling"):
         length = data.get(key, 0.0)
         if not (isinstance(length, (int, float)) and 0.0 <= length <= 0.05):
@@ -120,12 +133,19 @@ def load_grasp(name: str = "five_finger") -> GraspSpec:
     block = data.pop("finger_stroke", None) or {}
     if not isinstance(block, dict) or set(block) - set(FINGER_STROKE_KEYS):
         raise ConfigError(f"{path}: finger_stroke is a table of the finger strokes' own {', '.join(FINGER_STROKE_KEYS)}")
-    _check_servo_settings(path, block, "finger_stroke.")
-    unknown = sorted(set(data) - {f.name for f in fields(GraspSpec)})
+    _check_servo_settings(path, block, "finger_stroke.", hand)
+    for table in (data, block):  # the hand's own fingers' entries of the per-finger lists
+        for key in PER_FINGER_KEYS:
+            if isinstance(table.get(key), list):
+                try:
+                    table[key] = list(hand.per_finger(table[key], f"{path}: {key}"))
+                except ValueError as exc:
+                    raise ConfigError(str(exc)) from None
+    unknown = sorted(set(data) - ({f.name for f in fields(GraspSpec)} - {"hand"}))
     if unknown:
         raise ConfigError(f"{path}: unknown keys {unknown} (a grip file's keys are GraspSpec's fields)")
     try:
-        return GraspSpec(squeeze=squeeze, hand_qpos=np.array([float(q[n]) for n in dg5f.JOINT_NAMES]),
+        return GraspSpec(squeeze=squeeze, hand_qpos=np.array([float(q[n]) for n in hand.joint_names]), hand=hand,
                          fulcrum_in_palm=np.asarray(data.pop("fulcrum_in_palm"), float),
                          axis_in_palm=np.asarray(data.pop("axis_in_palm"), float), name=path.stem,
                          finger_stroke=tuple((k, _grip_value(v)) for k, v in block.items()),
@@ -138,23 +158,25 @@ def _grip_value(v):
     return tuple(float(x) for x in v) if isinstance(v, list) else None if v is None else float(v)
 
 
-def _check_servo_settings(path: Path, data: dict, where: str) -> None:
+def _check_servo_settings(path: Path, data: dict, where: str, hand: HandModel) -> None:
     """A grip file's squeeze, servo and back-finger contact settings (``where`` names the block
-    they are in)."""
+    they are in) for ``hand`` (its torques)."""
     from dexdrummer.config import ConfigError
 
+    n, fingers = len(FINGERS), ", ".join(FINGERS)
     torque = data.get("squeeze_torque")
-    if torque is not None and not (isinstance(torque, list) and len(torque) == 5
-                                   and all(isinstance(t, (int, float)) and 0.0 < t <= MAX_SQUEEZE_TORQUE for t in torque)):
-        raise ConfigError(f"{path}: {where}squeeze_torque must be five torques in (0, {MAX_SQUEEZE_TORQUE}] N m, the "
-                          "DG-5F's rated torque (thumb, index, middle, ring, little)")
+    if torque is not None and not (isinstance(torque, list) and len(torque) == n
+                                   and all(isinstance(t, (int, float)) and 0.0 < t <= hand.rated_torque for t in torque)):
+        raise ConfigError(f"{path}: {where}squeeze_torque must be {n} torques in (0, {hand.rated_torque}] N m, the "
+                          f"{hand.title}'s rated torque ({fingers})")
     force = data.get("flex_force", 1.0)
-    if not (isinstance(force, (int, float)) and 0.0 < force <= dg5f.STALL_TORQUE):
-        raise ConfigError(f"{path}: {where}flex_force is a torque limit in (0, {dg5f.STALL_TORQUE}] N m (the DG-5F's stall torque)")
+    if not (isinstance(force, (int, float)) and 0.0 < force <= hand.stall_torque):
+        raise ConfigError(f"{path}: {where}flex_force is a torque limit in (0, {hand.stall_torque}] N m (the "
+                          f"{hand.title}'s stall torque)")
     kp = data.get("flex_kp", 5.0)
-    if not (isinstance(kp, (int, float)) and kp > 0 or isinstance(kp, list) and len(kp) == 5
+    if not (isinstance(kp, (int, float)) and kp > 0 or isinstance(kp, list) and len(kp) == n
             and all(isinstance(k, (int, float)) and k > 0 for k in kp)):
-        raise ConfigError(f"{path}: {where}flex_kp must be one positive stiffness or five (thumb, index, middle, ring, little)")
+        raise ConfigError(f"{path}: {where}flex_kp must be one positive stiffness or {n} ({fingers})")
     kv = data.get("flex_kv", 0.01)
     if not (isinstance(kv, (int, float)) and kv >= 0):
         raise ConfigError(f"{path}: {where}flex_kv is the servos' damping over stiffness in seconds, at least 0")
@@ -166,28 +188,32 @@ def _check_servo_settings(path: Path, data: dict, where: str) -> None:
 
 FINGER_STROKE_KEYS = ("squeeze_torque", "flex_kp", "flex_kv", "flex_force", "back_timeconst")
 BACK_TIMECONST_RANGE = (0.002, 0.05)  # s: MuJoCo's floor at a 1 ms step; beyond 50 ms a finger sinks in
-MAX_SQUEEZE_TORQUE = dg5f.RATED_TORQUE  # a held squeeze within the joints' rated torque
-FLEX_MASK = np.array([j.kind == "flex" for f in sorted(dg5f.FINGERS) for j in dg5f.FINGERS[f]])
-FINGER_OF_JOINT = np.array([f for f in sorted(dg5f.FINGERS) for _ in dg5f.FINGERS[f]])
+PER_FINGER_KEYS = ("squeeze_torque", "flex_kp")  # a grip file's lists of one value per finger of FINGERS
+
+
+def flex_mask(spec: GraspSpec) -> np.ndarray:
+    """(n_joints,) bool: the grasp's hand's squeezing flexion joints."""
+    return np.array(spec.hand_model.flex_mask)
 
 
 def squeeze_torques(spec: GraspSpec) -> np.ndarray:
-    """(20,) the set squeeze torque of each joint: the finger's on its flexions, 0 elsewhere."""
+    """(n_joints,) the set squeeze torque of each joint: the finger's on its flexions, 0 elsewhere."""
     per_finger = np.asarray(spec.squeeze_torque, float)
-    return np.where(FLEX_MASK, per_finger[FINGER_OF_JOINT - 1], 0.0)
+    return np.where(flex_mask(spec), per_finger[np.array(spec.hand_model.finger_of_joint)], 0.0)
 
 
 def flex_stiffness(spec: GraspSpec) -> np.ndarray:
-    """(20,) the torque squeeze's flexion servo stiffness per joint (N m/rad)."""
-    per_finger = np.broadcast_to(np.asarray(spec.flex_kp, float), (5,))
-    return per_finger[FINGER_OF_JOINT - 1]
+    """(n_joints,) the torque squeeze's flexion servo stiffness per joint (N m/rad)."""
+    hand = spec.hand_model
+    per_finger = np.broadcast_to(np.asarray(spec.flex_kp, float), (hand.n_fingers,))
+    return per_finger[np.array(hand.finger_of_joint)]
 
 
 def set_torque_squeeze_servos(model, actuators: np.ndarray, spec: GraspSpec) -> None:
-    """Gives the flexion servos of one hand (``actuators`` in JOINT_NAMES order) the torque
+    """Gives the flexion servos of one hand (``actuators`` in the hand model's joint order) the torque
     squeeze's gains and force limit, in a MuJoCo model (``mjModel``)."""
     kp = flex_stiffness(spec)
-    for k in np.flatnonzero(FLEX_MASK):
+    for k in np.flatnonzero(flex_mask(spec)):
         a = actuators[k]
         model.actuator_gainprm[a, 0] = kp[k]
         model.actuator_biasprm[a, 1:3] = (-kp[k], -kp[k] * spec.flex_kv)
@@ -195,7 +221,7 @@ def set_torque_squeeze_servos(model, actuators: np.ndarray, spec: GraspSpec) -> 
 
 
 def torque_squeeze_targets(q: np.ndarray, spec: GraspSpec) -> np.ndarray:
-    """(20,) servo targets that press each flexion joint at ``q`` with its set torque."""
+    """(n_joints,) servo targets that press each flexion joint at ``q`` with its set torque."""
     return np.asarray(q) + squeeze_torques(spec) / flex_stiffness(spec)
 
 
@@ -207,7 +233,7 @@ class SettledGrasp:
     qvel: np.ndarray
     ctrl: np.ndarray
     act: np.ndarray
-    hand_targets: np.ndarray  # (n_hands, 20): the relocked servo targets (the fixed grasp)
+    hand_targets: np.ndarray  # (n_hands, hand joints): the relocked servo targets (the fixed grasp)
     fulcrum_in_palm: np.ndarray  # (n_hands, 3): the reference for drift and "held"
     tip_in_palm: np.ndarray  # (n_hands, 3)
     settle_s: float
@@ -223,25 +249,25 @@ def quat_from_matrix(R: np.ndarray) -> np.ndarray:
 
 
 def closing_targets(spec: GraspSpec) -> np.ndarray:
-    """(20,) the servo targets the fingers close with onto the welded stick."""
+    """(n_joints,) the servo targets the fingers close with onto the welded stick."""
     if spec.squeeze == "torque":
         return torque_squeeze_targets(spec.hand_qpos, spec)
-    return np.where(FLEX_MASK, spec.hand_qpos + spec.squeeze_rad, spec.hand_qpos)
+    return np.where(flex_mask(spec), spec.hand_qpos + spec.squeeze_rad, spec.hand_qpos)
 
 
 def settled_targets(model, actuators: np.ndarray, q: np.ndarray, ctrl: np.ndarray, force: np.ndarray,
                     spec: GraspSpec) -> np.ndarray:
-    """(20,) the servo targets the settled grasp holds, given one hand's joints ``q``, targets ``ctrl``
+    """(n_joints,) the servo targets the settled grasp holds, given one hand's joints ``q``, targets ``ctrl``
     and actuator forces ``force`` once the stick came to rest. A torque squeeze re-references each
     flexion target torque / kp past where its joint came to rest (the squeeze is the set torque, not
     what the closing happened to leave); a relock stiffens the flexion servos in ``model``
     (``mjModel``) with the settled torque kept."""
     if spec.squeeze == "torque":
-        return np.where(FLEX_MASK, torque_squeeze_targets(q, spec), ctrl)
+        return np.where(flex_mask(spec), torque_squeeze_targets(q, spec), ctrl)
     kp = spec.relock_kp
-    for a in actuators[FLEX_MASK]:
+    for a in actuators[flex_mask(spec)]:
         model.actuator_gainprm[a, 0] = kp
         model.actuator_biasprm[a, 1] = -kp
         model.actuator_biasprm[a, 2] = -kp / 100.0  # kv: the closing servos' damping ratio kept
         model.actuator_forcerange[a] *= spec.relock_force_scale
-    return np.where(FLEX_MASK, q + force / kp, ctrl)
+    return np.where(flex_mask(spec), q + force / kp, ctrl)

@@ -137,7 +137,6 @@ def check_finger_strokes(cfg: TaskConfig, rates_hz=(2.0, 4.0), duration_s: float
     hand holds its starting pose. The hands hold the grip with its finger strokes' settings
     (``GraspSpec.for_stroke``)."""
     from dexdrummer.config import ConfigError
-    from dexdrummer.envs.models.dg5f import FINGER_NAMES, STROKE_FINGERS
     from dexdrummer.planning.finger_stroke import periodic_profile, stroke_offsets
 
     if cfg.grasp_mode != "reactive":
@@ -147,8 +146,10 @@ def check_finger_strokes(cfg: TaskConfig, rates_hz=(2.0, 4.0), duration_s: float
         from dexdrummer.planning.actions import finger_params
 
         stroke = finger_params(compose([]))
+    hand_model = cfg.hand_model
+    layout = hand_model.stroke_fingers  # where the hand's fingers sit in its joint order
     try:  # the offsets this hand's fingers can take
-        STROKE_FINGERS.check(stroke)
+        layout.check(stroke)
     except ValueError as exc:
         raise ConfigError(str(exc)) from None
     lift = stroke.lift if lift is None else lift  # the settled grasp's tip above the head
@@ -182,7 +183,7 @@ def check_finger_strokes(cfg: TaskConfig, rates_hz=(2.0, 4.0), duration_s: float
                 t = (k - n_ramp + 1) * run.control_timestep + 0.5 / rate
                 fingers = task.settled.hand_targets.copy()
                 fingers[hand] += stroke_offsets(lambda tt: periodic_profile(tt, rate), np.array([t]), stroke, 1.0 / rate,
-                                                 STROKE_FINGERS)[0]
+                                                 layout)[0]
                 action[:, 7:] = task.normalise_hand(fingers)
             env.step(action.reshape(-1))
             if record is not None:
@@ -207,7 +208,8 @@ def check_finger_strokes(cfg: TaskConfig, rates_hz=(2.0, 4.0), duration_s: float
             rotation_deg=round(float(2 * turn.max()), 2) if len(ax) else 0.0,
             impact_speed_mean=round(float(np.mean([x.speed for x in mine])), 3) if mine else 0.0,
             hold_ratio=round(float(np.mean(held)), 4), max_drift_mm=round(float(np.max(drift) * 1000), 2),
-            finger_contact_fraction={FINGER_NAMES[f + 1]: round(float(fraction[f]), 3) for f in range(5)}))
+            finger_contact_fraction={name: round(float(fraction[f]), 3)
+                                     for f, name in enumerate(hand_model.finger_names)}))
     return reports
 
 

@@ -16,8 +16,7 @@ import numpy as np
 
 from dexdrummer.envs import grasp as grasp_lib
 from dexdrummer.envs.ik import AxisTarget, solve_site_ik
-from dexdrummer.envs.models import dg5f
-from dexdrummer.envs.stage_binding import GRIP_LINKS, HAND_NAMES
+from dexdrummer.envs.stage_binding import HAND_NAMES
 from dexdrummer.planning.primitives import stick_direction
 
 log = logging.getLogger(__name__)
@@ -26,7 +25,6 @@ START_REACH = (0.57, 0.055, 0.615)  # forward, inward of the arm's base, height 
 START_HEIGHT = 0.12  # the stick tip starts this far above that point
 START_PITCH_DEG = 25.0  # and points down toward the kit by this much
 READY_Q = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.785])
-_FINGER_FIRST_LINK = [0, 1, 3, 5, 7]  # where each finger's columns start in GRIP_LINKS
 
 
 def pitch_meeting_head(forward, normal, head_pitch_deg: float) -> float:
@@ -122,7 +120,7 @@ class GraspStateMixin:
 
         d.eq_active[self._weld_ids] = 0
         steps = self._wait_until_still(physics, spec)
-        targets = np.zeros((self.n_hands, dg5f.N_JOINTS))
+        targets = np.zeros((self.n_hands, self.hand_model.n_joints))
         for h in range(self.n_hands):
             acts = self._hand_act[h]
             targets[h] = grasp_lib.settled_targets(m, acts, d.qpos[self._hand_joint_qadr[h]], d.ctrl[acts],
@@ -198,16 +196,17 @@ class GraspStateMixin:
                               axis=1)
 
     def finger_contacts(self, physics) -> np.ndarray:
-        """(n_hands, 5) bool: which fingers (thumb..little) touch their stick now."""
+        """(n_hands, fingers) bool: which fingers (the hand model's, thumb first) touch their stick now."""
         return self._fingers(physics.data.sensordata[self._grip_slice] > 0)
 
     def _fingers(self, link_touch: np.ndarray) -> np.ndarray:
-        """Per-link contact flags (GRIP_LINKS order, all hands) to (n_hands, 5) per finger."""
-        t = link_touch.reshape(self.n_hands, len(GRIP_LINKS))
-        return np.logical_or.reduceat(t, _FINGER_FIRST_LINK, axis=1)
+        """Per-link contact flags (the hand model's grip links, all hands) to (n_hands, fingers) per finger."""
+        hand = self.hand_model
+        t = link_touch.reshape(self.n_hands, len(hand.grip_links))
+        return np.logical_or.reduceat(t, hand.grip_finger_starts, axis=1)
 
     def finger_contact_fraction(self) -> np.ndarray:
-        """(n_hands, 5): the share of PD samples since the episode began with each finger touching."""
+        """(n_hands, fingers): the share of PD samples since the episode began with each finger touching."""
         return self.contact_samples / max(self.pd_samples, 1)
 
     def stick_held(self, physics) -> np.ndarray:
@@ -221,9 +220,10 @@ class GraspStateMixin:
     def _update_grasp_state(self, physics) -> None:
         """Finger contacts, fulcrum drift and "held", computed once per control step.
 
-        Held: the fulcrum within ``held_radius`` of where it settled in the palm frame, and thumb
-        and index touching the stick during the step (grasp_probe.md, "What counts as held")."""
+        Held: the fulcrum within ``held_radius`` of where it settled in the palm frame, and the pinch
+        (thumb and index) touching the stick during the step (grasp_probe.md, "What counts as held")."""
         self._touch = self.finger_contacts(physics)
         self._drift = self.fulcrum_drift(physics)
         seen = self._fingers(np.maximum(self._grip_count, physics.data.sensordata[self._grip_slice]) > 0)
-        self._held = (self._drift <= self.grasp_spec.held_radius) & seen[:, 0] & seen[:, 1]
+        first, second = self.hand_model.pinch_index
+        self._held = (self._drift <= self.grasp_spec.held_radius) & seen[:, first] & seen[:, second]

@@ -1,6 +1,6 @@
 """Grasp synthesis: finger joints and the stick's pose in the palm for a drummer's matched grip.
 
-The search is a bounded least-squares problem over the 20 finger joints and the
+The search is a bounded least-squares problem over the hand's finger joints and the
 stick's pose in the palm frame (fulcrum position and shaft direction), on the
 hand's own collision geometry, with MuJoCo's signed distances
 (``mj_geomDistance``) between the stick's shaft and each hand link:
@@ -36,12 +36,16 @@ import numpy as np
 from dm_control import mjcf
 
 from dexdrummer.envs.grasp import GraspSpec, quat_from_matrix
-from dexdrummer.envs.models import contact, dg5f, drumstick
+from dexdrummer.envs.models import contact, drumstick
+from dexdrummer.envs.models.hands import DEFAULT_HAND, build_hand, hand_model
 
+# The search is for the default hand's five-finger grip (conf/grasps/five_finger.yaml): its joints
+# from the hand model, its links by their MJCF geom names.
+HAND = hand_model(DEFAULT_HAND)
 # Which hand links count as "the finger touching the stick" for each role.
 THUMB_GEOM = "pad_1"
 INDEX_GEOM = "geom_2_3"  # the index middle phalanx carries the fulcrum
-BACK_FINGERS = {3: ("geom_3_3", "geom_3_4"), 4: ("geom_4_3", "geom_4_4"), 5: ("geom_5_3", "geom_5_4")}
+BACK_FINGERS = {"middle": ("geom_3_3", "geom_3_4"), "ring": ("geom_4_3", "geom_4_4"), "little": ("geom_5_3", "geom_5_4")}
 
 
 @dataclass(frozen=True)
@@ -73,7 +77,7 @@ class SynthesisTargets:
 
 @dataclass
 class Candidate:
-    hand_qpos: np.ndarray  # (20,) dg5f.JOINT_NAMES order
+    hand_qpos: np.ndarray  # (n_joints,) in HAND's joint order
     fulcrum_in_palm: np.ndarray  # (3,)
     axis_in_palm: np.ndarray  # (3,) unit, butt to tip
     cost: float
@@ -115,7 +119,7 @@ class GripModel:
         root = mjcf.RootElement(model="grip_synthesis")
         root.option.set_attributes(**{**contact.PHYSICS_OPTIONS, "timestep": timestep})
         root.option.gravity = (9.81, 0.0, 0.0)  # palm down: the palm normal (+x) points at the floor
-        self.hand = dg5f.DG5F("right", name="hand")
+        self.hand = build_hand(HAND.name, "right", name="hand")
         self.stick = drumstick.Drumstick(name="stick")
         wrist = root.worldbody.add("body", name="wrist")
         wrist.add("inertial", pos=(0, 0, 0), mass=1.0, diaginertia=(0.01, 0.01, 0.01))
@@ -211,11 +215,13 @@ class GripModel:
 
 
 def _unpack(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    return x[:20], x[20:23], _axis(x[23], x[24])
+    n = HAND.n_joints
+    return x[:n], x[n:n + 3], _axis(x[n + 3], x[n + 4])
 
 
-FINGER_NUMBER = {"middle": 3, "ring": 4, "little": 5}
-BACK_FLEXIONS = [dg5f.JOINT_NAMES.index(f"{f}_{j}") for f in (3, 4, 5) for j in (2, 3, 4)]
+# The back fingers' flexion joints, in joint order.
+BACK_FLEXIONS = [j for j in range(HAND.n_joints)
+                 if HAND.flex_mask[j] and HAND.finger_names[HAND.finger_of_joint[j]] in BACK_FINGERS]
 
 
 def _closest(model: GripModel, geoms) -> tuple[float, np.ndarray]:
@@ -236,7 +242,7 @@ def residuals(model: GripModel, x: np.ndarray, t: SynthesisTargets) -> np.ndarra
     r += [(1.0 + model.stick_normal(ft_t) @ model.stick_normal(ft_i)) * 20.0]  # antipodal
     back_ft = {}
     for (finger, geoms), offset in zip(BACK_FINGERS.items(), t.back_offsets):
-        w = t.little_weight if finger == 5 else 1.0
+        w = t.little_weight if finger == "little" else 1.0
         g, back_ft[finger] = _closest(model, geoms)
         r += [w * (g - t.contact_gap) * mm, w * 0.2 * (model.along(back_ft[finger][3:]) - offset) * mm]
     touching = {THUMB_GEOM, INDEX_GEOM, *(g for gs in BACK_FINGERS.values() for g in gs)}
@@ -248,7 +254,8 @@ def residuals(model: GripModel, x: np.ndarray, t: SynthesisTargets) -> np.ndarra
     for a, b in model.cross_pairs:
         g, _ = model.gap(a, b, distmax=0.005)
         r.append(3.0 * min(0.0, g) * mm)
-    r += [np.degrees(x[23] - np.radians(t.shaft_angle_deg)) / 5.0, np.degrees(x[24]) / 5.0]
+    n = HAND.n_joints
+    r += [np.degrees(x[n + 3] - np.radians(t.shaft_angle_deg)) / 5.0, np.degrees(x[n + 4]) / 5.0]
     if t.flex_margin > 0:
         inside = np.minimum(q - model.lo, model.hi - q)[BACK_FLEXIONS]
         r += list(100.0 * np.maximum(0.0, t.flex_margin - inside))  # 0.1 rad short: 10, as 10 mm
@@ -256,7 +263,7 @@ def residuals(model: GripModel, x: np.ndarray, t: SynthesisTargets) -> np.ndarra
         e2 = model.stroke_normal(ft_i)
         for finger, side in dict(t.back_sides).items():
             sign = -1.0 if side == "palm" else 1.0
-            r.append(t.side_weight * (1.0 - sign * (model.push(back_ft[FINGER_NUMBER[finger]]) @ e2)))
+            r.append(t.side_weight * (1.0 - sign * (model.push(back_ft[finger]) @ e2)))
     return np.asarray(r)
 
 
@@ -269,16 +276,15 @@ def _bounds(model: GripModel) -> tuple[np.ndarray, np.ndarray]:
 def _start(model: GripModel, rng: np.random.Generator) -> np.ndarray:
     """A random start near a curled hand holding a stick in front of the knuckles."""
     lo, hi = _bounds(model)
-    q = np.zeros(20)
-    for f, specs in dg5f.FINGERS.items():
-        for k, spec in enumerate(specs):
-            i = dg5f.JOINT_NAMES.index(spec.name)
-            if f == 1:
-                q[i] = [rng.uniform(0.0, 0.9), rng.uniform(-1.8, -0.6), rng.uniform(0.2, 1.0), rng.uniform(0.2, 0.9)][k]
-            elif f == 5 and k < 2:
-                q[i] = [rng.uniform(0.2, 0.9), rng.uniform(0.4, 1.4)][k]
-            else:
-                q[i] = [rng.uniform(-0.2, 0.1), rng.uniform(0.5, 1.6), rng.uniform(0.6, 1.5), rng.uniform(0.2, 1.2)][k]
+    q = np.zeros(HAND.n_joints)
+    for i, f in enumerate(HAND.finger_of_joint):
+        finger, k = HAND.finger_names[f], HAND.finger_of_joint[:i].count(f)  # k: the joint's place in its finger
+        if finger == "thumb":
+            q[i] = [rng.uniform(0.0, 0.9), rng.uniform(-1.8, -0.6), rng.uniform(0.2, 1.0), rng.uniform(0.2, 0.9)][k]
+        elif finger == "little" and k < 2:
+            q[i] = [rng.uniform(0.2, 0.9), rng.uniform(0.4, 1.4)][k]
+        else:
+            q[i] = [rng.uniform(-0.2, 0.1), rng.uniform(0.5, 1.6), rng.uniform(0.6, 1.5), rng.uniform(0.2, 1.2)][k]
     x = np.r_[q, rng.uniform([0.02, 0.0, 0.06], [0.06, 0.05, 0.12]), np.radians([rng.uniform(40, 70), rng.uniform(-10, 10)])]
     return np.clip(x, lo + 1e-6, hi - 1e-6)
 
@@ -294,8 +300,7 @@ def describe(model: GripModel, x: np.ndarray, cost: float, start: int) -> Candid
     gaps["index"], pos["index"] = g * 1000, model.along(ft_i[3:]) * 1000
     e2 = model.stroke_normal(ft_i)
     across = {}
-    for finger, geoms in BACK_FINGERS.items():
-        name = dg5f.FINGER_NAMES[finger]
+    for name, geoms in BACK_FINGERS.items():
         g, ft = _closest(model, geoms)
         gaps[name], pos[name] = g * 1000, model.along(ft[3:]) * 1000
         across[name] = round(float(model.push(ft) @ e2), 2)

@@ -16,8 +16,7 @@ import mujoco
 import numpy as np
 
 from dexdrummer.envs import grasp as grasp_lib
-from dexdrummer.envs.grasp_synth import Candidate, GripModel
-from dexdrummer.envs.models import dg5f
+from dexdrummer.envs.grasp_synth import HAND, Candidate, GripModel
 from dexdrummer.planning.finger_stroke import FingerStrokeParams, finger_offsets, periodic_profile
 
 @dataclass
@@ -52,7 +51,7 @@ def _finger_of_geoms(model: GripModel) -> dict[int, str]:
     out = {}
     for name, gid in model.geom.items():
         if name.startswith(("geom_", "pad_")):
-            out[gid] = dg5f.FINGER_NAMES[int(name.split("_")[1])]
+            out[gid] = HAND.finger_names[int(name.split("_")[1]) - 1]  # geom_<finger>_<joint>, fingers from 1
     return out
 
 
@@ -135,7 +134,7 @@ def run_trials(model: GripModel, candidate: Candidate, squeeze: dict | None = No
     targets = settle(model, spec)
     f0 = _in_palm(model, model.d.site_xpos[model.fulcrum_site].copy())
     settle_move = float(np.linalg.norm(f0 - candidate.fulcrum_in_palm) * 1000)
-    settled = sorted(touching(model), key=list(dg5f.FINGER_NAMES.values()).index)
+    settled = sorted(touching(model), key=HAND.finger_names.index)
     # Wrist strokes: 1 - |sin| reversing sharply at the bottom, as grasp-check's arm strokes do.
     drift_a, held_a, _, _ = _stroke(model, targets, duration_s,
                                     wrist=lambda t: wrist_rad * (np.abs(np.sin(np.pi * rate_hz * t)) - 0.5))
@@ -143,9 +142,9 @@ def run_trials(model: GripModel, candidate: Candidate, squeeze: dict | None = No
     # The stroke's offsets without its leads (lead_s, finger_lead_s): the shipped grip was ranked so.
     drift_f, held_f, tip, touch = _stroke(
         model, targets, duration_s, fingers=lambda t: finger_offsets(periodic_profile(np.array([t]), rate_hz), stroke,
-                                                         dg5f.STROKE_FINGERS)[0])
+                                                         HAND.stroke_fingers)[0])
     tail = slice(len(tip) // 4, None)  # after the first strokes have set in
-    fraction = {name: round(float(np.mean([name in s for s in touch])), 3) for name in dg5f.FINGER_NAMES.values()}
+    fraction = {name: round(float(np.mean([name in s for s in touch])), 3) for name in HAND.finger_names}
     return TrialResult(settle_move_mm=round(settle_move, 2), settled_fingers=settled,
                        arm_hold=round(float(held_a.mean()), 3), arm_drift_mm=round(float(drift_a.max() * 1000), 2),
                        finger_hold=round(float(held_f.mean()), 3), finger_drift_mm=round(float(drift_f.max() * 1000), 2),
@@ -193,8 +192,8 @@ def grasp_yaml(candidate: Candidate, trial: TrialResult, squeeze: dict, note: st
              f"#   wrist strokes hold {trial.arm_hold}, drift {trial.arm_drift_mm} mm; finger strokes hold "
              f"{trial.finger_hold}, drift {trial.finger_drift_mm} mm, tip {trial.finger_tip_p2p_mm} mm;",
              f"#   finger contact fraction {trial.finger_contact_fraction}.",
-             "hand_qpos:            # rad, the DG-5F joints rj_dg_<finger>_<joint>"]
-    lines += [f'  "{n}": {v:.4f}' for n, v in zip(dg5f.JOINT_NAMES, candidate.hand_qpos)]
+             f"hand_qpos:            # rad, the {HAND.title} joints {HAND.joint_names[0]} .. {HAND.joint_names[-1]}"]
+    lines += [f'  "{n}": {v:.4f}' for n, v in zip(HAND.joint_names, candidate.hand_qpos)]
     lines.append(f"fulcrum_in_palm: [{', '.join(f'{v:.5f}' for v in candidate.fulcrum_in_palm)}]   # m, palm frame")
     lines.append(f"axis_in_palm: [{', '.join(f'{v:.5f}' for v in candidate.axis_in_palm)}]    # butt to tip, palm frame")
     spec = spec_of(candidate, **squeeze)
@@ -202,7 +201,7 @@ def grasp_yaml(candidate: Candidate, trial: TrialResult, squeeze: dict, note: st
     if spec.squeeze == "torque":
         lines.append(f"squeeze_torque: [{', '.join(f'{t:g}' for t in spec.squeeze_torque)}]   # N m per flexion joint: "
                      "thumb, index, middle, ring, little")
-        kp = np.broadcast_to(np.asarray(spec.flex_kp, float), (5,))
+        kp = np.broadcast_to(np.asarray(spec.flex_kp, float), (HAND.n_fingers,))
         lines.append(f"flex_kp: [{', '.join(f'{k:g}' for k in kp)}]   # N m/rad per finger: the pinch softer than the back "
                      "fingers, which drive the finger strokes")
         lines.append(f"flex_kv: {spec.flex_kv:g}")

@@ -74,14 +74,14 @@ def finger_nominal(task, physics, params) -> Nominal:
     stick's settled tip ``params.lift`` above the one piece its hand plays and stays there; the
     fingers strike at the hand's hit times (``planning.finger_stroke``) around the settled grasp."""
     from dexdrummer.config import ConfigError
-    from dexdrummer.envs.models.dg5f import STROKE_FINGERS
     from dexdrummer.envs.scripted import plan_stroke
     from dexdrummer.envs.task import HAND_NAMES
 
     if task.cfg.grasp_mode != "reactive":
         raise ConfigError("planner.stroke=fingers needs the reactive grasp (grasp=reactive)")
+    fingers = task.hand_model.stroke_fingers  # where the hand's fingers sit in its joint order
     try:  # the offsets this hand's fingers can take
-        STROKE_FINGERS.check(params)
+        fingers.check(params)
     except ValueError as exc:
         raise ConfigError(str(exc)) from None
     hand_of = np.asarray(task.hands_of_hits.hand_of_hit)
@@ -99,7 +99,7 @@ def finger_nominal(task, physics, params) -> Nominal:
             top[h] = plan_stroke(task, physics, h, pieces[0], lift=params.lift, press=0.0,
                                  head_pitch_deg=params.head_pitch_deg).q_top
     return finger_stroke_nominal(start, top, task.settled.hand_targets, hit_times, task.cfg.control_timestep,
-                                 task.n_steps, params, STROKE_FINGERS)
+                                 task.n_steps, params, fingers)
 
 
 def nominal_loop(task, nominal: Nominal):

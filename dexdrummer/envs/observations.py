@@ -11,15 +11,17 @@ from __future__ import annotations
 import numpy as np
 from dm_control.composer.observation import observable
 
+from dexdrummer.envs.servo import ARM_JOINTS
 from dexdrummer.kit import PIECE_INDEX, PIECES
 
 
-def observation_dims(n_hands: int, lookahead: int) -> dict[str, int]:
-    """Table II's observation sizes for ``n_hands`` hands and a plan ``lookahead`` steps ahead."""
-    n, L = n_hands, lookahead
-    return {"arm_qpos": 7 * n, "hand_qpos": 20 * n, "stick_head_pos": 3 * n, "stick_tail_pos": 3 * n,
-            "plan_stick_head": 3 * n * L, "plan_stick_tail": 3 * n * L, "stick_grasped": n,
-            "prev_drum": 7, "next_drum": 7, "time_to_next_hit": 1}
+def observation_dims(n_hands: int, lookahead: int, n_hand_joints: int) -> dict[str, int]:
+    """Table II's observation sizes for ``n_hands`` hands of ``n_hand_joints`` joints each
+    (``HandModel.n_joints``) and a plan ``lookahead`` steps ahead."""
+    n, L, pieces = n_hands, lookahead, len(PIECES)
+    return {"arm_qpos": ARM_JOINTS * n, "hand_qpos": n_hand_joints * n, "stick_head_pos": 3 * n,
+            "stick_tail_pos": 3 * n, "plan_stick_head": 3 * n * L, "plan_stick_tail": 3 * n * L,
+            "stick_grasped": n, "prev_drum": pieces, "next_drum": pieces, "time_to_next_hit": 1}
 
 
 class ObservationsMixin:
@@ -85,7 +87,7 @@ class ObservationsMixin:
         return [fn(physics) for fn in self._observation_fns.values()]
 
     def observation_dims(self) -> dict[str, int]:
-        return observation_dims(self.n_hands, self.cfg.lookahead)
+        return observation_dims(self.n_hands, self.cfg.lookahead, self.hand_model.n_joints)
 
     def schedule_features(self, step: int, t: float) -> dict[str, np.ndarray]:
         """The plan and score features of control step ``step`` at time ``t``, touching no physics.

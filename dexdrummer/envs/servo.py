@@ -10,9 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from dexdrummer.envs.models import dg5f
-
-ARM_JOINTS = 7  # per arm (Panda)
+from dexdrummer.description.panda import N_JOINTS as ARM_JOINTS  # per arm (Panda)
 
 
 def action_dim(n_hands: int, n_hand_joints: int, reactive: bool) -> int:
@@ -71,7 +69,7 @@ class ServoActionsMixin:
 
     @property
     def action_dim(self) -> int:
-        return action_dim(self.n_hands, dg5f.N_JOINTS, self.cfg.grasp_mode == "reactive")
+        return action_dim(self.n_hands, self.hand_model.n_joints, self.cfg.grasp_mode == "reactive")
 
     def action_spec(self, physics):
         from dm_env import specs

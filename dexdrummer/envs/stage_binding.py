@@ -18,10 +18,6 @@ from dexdrummer.envs.models import panda
 from dexdrummer.envs.servo import ServoMap
 
 HAND_NAMES = ("right", "left")
-# Hand links whose contact with the stick is sensed: the thumb's distal link (with its pad), then the
-# middle phalanx and distal link of each finger, which is where a wrapped finger meets the shaft
-# (SongTask._fingers maps them onto the five fingers; they are grouped by finger).
-GRIP_LINKS = ("1_4", "2_3", "2_4", "3_3", "3_4", "4_3", "4_4", "5_3", "5_4")
 
 
 def _read_only(name: str, doc: str) -> property:
@@ -81,8 +77,10 @@ class StageBindingMixin:
         self._stick_geoms = [physics.bind(s.geoms).element_id for s in self.sticks]
         self._palm_body = np.array([physics.bind(h.palm).element_id for h in self.hands])
         self._bind_hand_load(physics)
-        self._thumb_site = np.array([physics.bind(h.tip_site(1)).element_id for h in self.hands])
-        self._index_site = np.array([physics.bind(h.tip_site(2)).element_id for h in self.hands])
+        # The pinch's two fingertips (thumb and index): the info's thumb_tip_pos, index_tip_pos.
+        first, second = self.hand_model.pinch_fingers
+        self._thumb_site = np.array([physics.bind(h.tip_site(first)).element_id for h in self.hands])
+        self._index_site = np.array([physics.bind(h.tip_site(second)).element_id for h in self.hands])
         self._grasp_tip_site = np.array([m.name2id(f"panda_{s}/hand_{s}/grasp_tip", "site")
                                          for s in HAND_NAMES[: self.n_hands]])
         self._grasp_fulcrum_site = np.array([m.name2id(f"panda_{s}/hand_{s}/grasp_fulcrum", "site")
@@ -100,7 +98,7 @@ class StageBindingMixin:
         self._grip_slice = slice(int(grip_adr.min()), int(grip_adr.max()) + 1)
         self._grip_count = np.zeros(grip_adr.size)
         # Per hand and finger, how many PD samples (10 ms) since the episode began found it touching.
-        self.contact_samples = np.zeros((self.n_hands, 5))
+        self.contact_samples = np.zeros((self.n_hands, self.hand_model.n_fingers))
         self.pd_samples = 0
         # The arms' joint speeds over the Panda's limits, the peak of each step's PD samples: MuJoCo
         # has no joint velocity limit, so the stage measures what a real Panda would refuse.

@@ -27,12 +27,13 @@ from dexdrummer.envs import grasp as grasp_lib
 from dexdrummer.envs.config import TaskConfig
 from dexdrummer.envs.grasp_state import (READY_Q, START_HEIGHT, START_PITCH_DEG, START_REACH,  # noqa: F401
                                          GraspStateMixin, pitch_meeting_head)
-from dexdrummer.envs.models import contact, dg5f, drumstick, panda
+from dexdrummer.envs.models import contact, drumstick, panda
 from dexdrummer.envs.models.arena import DrumStage
 from dexdrummer.envs.models.drum_kit import HIT_RGBA, DrumKit
+from dexdrummer.envs.models.hands import build_hand
 from dexdrummer.envs.observations import ObservationsMixin, observation_dims  # noqa: F401
 from dexdrummer.envs.servo import ServoActionsMixin
-from dexdrummer.envs.stage_binding import GRIP_LINKS, HAND_NAMES, StageBindingMixin
+from dexdrummer.envs.stage_binding import HAND_NAMES, StageBindingMixin
 from dexdrummer.envs.stage_plan import PlanInputs, StagePlanMixin, build_score  # noqa: F401
 from dexdrummer.kit import PIECE_INDEX, load_kit_layout
 from dexdrummer.music.score import Score
@@ -64,7 +65,9 @@ class SongTask(StageBindingMixin, GraspStateMixin, ObservationsMixin, StagePlanM
         self._target_p = self.score.piece_indices
         self._onehot_at = self._chord_one_hots()
         self.n_steps = int(np.ceil(self.episode_s / cfg.control_timestep))
-        self.grasp_spec = grasp_lib.load_grasp(cfg.grasp).for_stroke(cfg.stroke)
+        # The hand's joints, fingers and grip links (``dexdrummer.description.hand``; ``task.hand``).
+        self.hand_model = cfg.hand_model
+        self.grasp_spec = grasp_lib.load_grasp(cfg.grasp, self.hand_model).for_stroke(cfg.stroke)
 
         ys = [-cfg.arm_spacing / 2, cfg.arm_spacing / 2][: self.n_hands]
         self._arena = DrumStage(pedestal_height=cfg.pedestal_height, arm_y=ys)
@@ -76,7 +79,7 @@ class SongTask(StageBindingMixin, GraspStateMixin, ObservationsMixin, StagePlanM
         for h in range(self.n_hands):
             side = HAND_NAMES[h]
             arm = panda.Panda(name=f"panda_{side}")
-            hand = dg5f.DG5F(side, name=f"hand_{side}")
+            hand = build_hand(cfg.hand, side, name=f"hand_{side}")
             spec = self.grasp_spec if side == "right" else self.grasp_spec.mirrored()
             self._add_grasp_sites(hand, spec)
             arm.flange.attach(hand.mjcf_model)
@@ -98,13 +101,13 @@ class SongTask(StageBindingMixin, GraspStateMixin, ObservationsMixin, StagePlanM
         self._any_hit_sensors = [self._arena.mjcf_model.sensor.add(
             "contact", name=f"hit_{HAND_NAMES[h]}_any", body1=self.sticks[h].body, subtree2=self._kit_frame,
             data="found", num=1) for h in range(self.n_hands)]
-        # And per hand, stick against each fingertip link (and the index's middle phalanx, which
-        # carries the fulcrum in this grip): fingertip contacts, and "thumb and index touching",
+        # And per hand, stick against each of the hand model's grip links (on the default hand each
+        # fingertip link and the index's middle phalanx, which carries the fulcrum): finger contacts, and "thumb and index touching",
         # which is judged over a whole control step so that the millisecond a finger bounces off
         # the stick at an impact does not count as a lost grasp.
         self._grip_sensors = [[self._arena.mjcf_model.sensor.add(
             "contact", name=f"grip_{HAND_NAMES[h]}_{link}", body1=self.sticks[h].body,
-            body2=self.hands[h].body(link), data="found", num=1) for link in GRIP_LINKS]
+            body2=self.hands[h].body(link), data="found", num=1) for link in self.hand_model.grip_links]
             for h in range(self.n_hands)]
 
         self._friction_dist = (distributions.Uniform(-cfg.variation.stick_friction, cfg.variation.stick_friction)
@@ -127,7 +130,7 @@ class SongTask(StageBindingMixin, GraspStateMixin, ObservationsMixin, StagePlanM
     # Model ---------------------------------------------------------------------------------------
 
     @staticmethod
-    def _add_grasp_sites(hand: dg5f.DG5F, spec: grasp_lib.GraspSpec) -> None:
+    def _add_grasp_sites(hand, spec: grasp_lib.GraspSpec) -> None:
         """Sites at the designed stick fulcrum and tip, for the starting-pose IK."""
         f = spec.fulcrum_in_palm
         tip = f + spec.axis_in_palm / np.linalg.norm(spec.axis_in_palm) * drumstick.TIP_X

@@ -287,7 +287,7 @@ def test_arm_and_fingers_start_with_their_own_exploration():
     from dexdrummer.config import compose
 
     agent = agent_config(compose(["agent.init_log_std=-2", "agent.finger_init_log_std=-5"]))
-    stds = agent.init_log_stds(n_hands=2, reactive=True)
+    stds = agent.init_log_stds(n_hands=2, reactive=True, hand_joints=20)
     actor = make_actor(10, len(stds), (16,), stds)
     # the last layer starts at 0.01 of its init: the std is its bias to about 1%
     scale = actor.module[0](TensorDict({"observation": torch.zeros(1, 10)}, [1]))["scale"][0]
@@ -295,7 +295,7 @@ def test_arm_and_fingers_start_with_their_own_exploration():
         assert torch.allclose(scale[hand * 27: hand * 27 + 7], torch.tensor(math.exp(-2)), rtol=0.02)
         assert torch.allclose(scale[hand * 27 + 7: hand * 27 + 27], torch.tensor(math.exp(-5)), rtol=0.02)
     paper = agent_config(compose(["agent.init_log_std=-1", "agent.finger_init_log_std=null"]))
-    assert paper.init_log_stds(1, reactive=True) == [-1.0] * 27 and paper.init_log_stds(1, reactive=False) == [-1.0] * 7
+    assert paper.init_log_stds(1, reactive=True, hand_joints=20) == [-1.0] * 27 and paper.init_log_stds(1, reactive=False, hand_joints=20) == [-1.0] * 7
 
 
 @pytest.mark.parametrize("args, message", [
@@ -323,8 +323,8 @@ def test_a_separate_finger_policy_is_its_own_network_in_the_actions_order():
     from dexdrummer.config import compose
 
     agent = agent_config(compose(["agent.finger_policy=separate"]))
-    groups = agent.action_groups(n_hands=2, reactive=True)
-    stds = agent.init_log_stds(n_hands=2, reactive=True)
+    groups = agent.action_groups(n_hands=2, reactive=True, hand_joints=20)
+    stds = agent.init_log_stds(n_hands=2, reactive=True, hand_joints=20)
     actor = make_actor(10, len(stds), (16,), stds, groups)
     obs = TensorDict({"observation": torch.randn(4, 10, generator=torch.Generator().manual_seed(0))}, [4])
     scale = actor.module[0](obs.clone())["scale"][0]
@@ -344,8 +344,8 @@ def test_a_separate_finger_policy_is_its_own_network_in_the_actions_order():
     fingers = parts["fingers"][1]
     assert not torch.allclose(before[:, arm], after[:, arm]) and torch.equal(before[:, fingers], after[:, fingers])
     # One network for both (the paper's), and always with the fixed grasp (no finger actions).
-    assert agent_config(compose(["agent.finger_policy=shared"])).action_groups(2, reactive=True) is None
-    assert agent.action_groups(2, reactive=False) is None
+    assert agent_config(compose(["agent.finger_policy=shared"])).action_groups(2, reactive=True, hand_joints=20) is None
+    assert agent.action_groups(2, reactive=False, hand_joints=20) is None
     assert list(policy_groups(make_actor(10, 54, (16,), stds))) == ["policy"]
 
 
@@ -363,7 +363,7 @@ def test_a_separate_finger_policy_has_its_own_learning_rate(batch):
                                   "agent.lr=0.0001", "agent.lr_schedule=adaptive", "agent.target_kl=0.01",
                                   "agent.finger_policy=separate"]))
     torch.manual_seed(1)
-    actor = make_actor(obs_dim, act_dim, agent.cells, agent.init_log_stds(1, True), agent.action_groups(1, True))
+    actor = make_actor(obs_dim, act_dim, agent.cells, agent.init_log_stds(1, True, 20), agent.action_groups(1, True, 20))
     learner = PPOLearner(actor, make_critic(obs_dim, agent.cells), agent)
     assert [g["name"] for g in learner.optim.param_groups] == ["arm", "fingers", "critic"]
     # The batch's loc and scale are the collecting policy's: re-collected as this actor would have.

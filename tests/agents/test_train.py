@@ -51,7 +51,7 @@ def test_a_checkpoint_reloads_into_the_same_policy(trained):
 
     state = load_checkpoint(trained)
     assert state["frames"] == 128
-    groups = agent_config(OmegaConf.create(state["config"])).action_groups(n_hands=1, reactive=True)
+    groups = agent_config(OmegaConf.create(state["config"])).action_groups(n_hands=1, reactive=True, hand_joints=20)
     # The default: one network for the arm residual, one for the fingers, each ending in loc and scale.
     nets = {g: [v for k, v in state["actor"].items() if f"nets.{g}." in k and k.endswith("weight")]
             for g in ("arm", "fingers")}

@@ -105,7 +105,8 @@ def test_the_exported_policy_gives_the_actors_actions_on_the_same_observations(c
     vecnorm.load_state_dict(state["vecnorm"])
     vecnorm.freeze()
     actor = make_actor(env.observation_spec["observation"].shape[-1], env.action_spec.shape[-1], agent.cells,
-                       agent.init_log_std, agent.action_groups(task_cfg.n_hands, task_cfg.grasp_mode == "reactive"))
+                       agent.init_log_std, agent.action_groups(task_cfg.n_hands, task_cfg.grasp_mode == "reactive",
+                                                               task_cfg.hand_model.n_joints))
     actor.load_state_dict(state["actor"])
     module, meta = exported
     td = env.reset()

@@ -179,7 +179,7 @@ def test_finger_strokes_hold_the_grip_with_its_finger_stroke_servo_settings(unim
     strokes only, on both hands; the joints and stick pose the fingers settle on are the grip's
     either way."""
     from dexdrummer.envs.composer_env import make_composer_env
-    from dexdrummer.envs.grasp import FINGER_OF_JOINT, FLEX_MASK, load_grasp
+    from dexdrummer.envs.grasp import flex_mask, load_grasp
     from dexdrummer.envs.models.contact import grip_solref
 
     grip = tmp_path / "grip.yaml"
@@ -192,7 +192,8 @@ def test_finger_strokes_hold_the_grip_with_its_finger_stroke_servo_settings(unim
         assert held.flex_kp == (20, 20, 40, 3, 40) and held.squeeze_torque[3] == 0.35 and held.flex_kv == spec.flex_kv
         assert held.back_timeconst == 0.02
         assert np.array_equal(held.hand_qpos, spec.hand_qpos) and np.array_equal(held.axis_in_palm, side.axis_in_palm)
-    ring = np.flatnonzero(FLEX_MASK & (FINGER_OF_JOINT == 4))
+    hand = spec.hand_model
+    ring = np.flatnonzero(flex_mask(spec) & (np.array(hand.finger_of_joint) == hand.finger_names.index("ring")))
     for stroke, kp, solref in (("arm", 40.0, grip_solref(unimanual_cfg.physics_timestep)), ("fingers", 3.0, (0.02, 1.0))):
         env = make_composer_env(replace(unimanual_cfg, grasp=str(grip), stroke=stroke), seed=0)
         env.reset()

@@ -76,16 +76,16 @@ def test_the_grip_settles_on_the_stage_with_the_back_fingers_on_the_stick(uniman
     mujoco.mj_forward(env.physics.model.ptr, env.physics.data.ptr)
     force = env.physics.data.actuator_force[task._hand_act[0]]
     want = grasp_lib.squeeze_torques(task.grasp_spec)
-    flex = grasp_lib.FLEX_MASK
+    flex = np.array(grasp_lib.default_hand_model().flex_mask)
     assert np.all(force[flex] > -0.05) and np.all(force[flex] < want[flex] + 0.15)
-    fulcrum = [grasp_lib.dg5f.JOINT_NAMES.index(n) for n in ("1_3", "1_4", "2_2", "2_3")]
+    fulcrum = [grasp_lib.default_hand_model().joint_names.index(n) for n in ("1_3", "1_4", "2_2", "2_3")]
     assert force[fulcrum].mean() > 0.6 * want[fulcrum].mean()
 
 
 def test_trials_rank_a_grip_that_holds_above_one_that_does_not(model):
     good = grasp_lib.load_grasp("five_finger")
     held = grasp_synth.Candidate(good.hand_qpos, good.fulcrum_in_palm, good.axis_in_palm, cost=0.0)
-    opened = grasp_synth.Candidate(np.where(grasp_lib.FLEX_MASK, 0.0, good.hand_qpos), good.fulcrum_in_palm,
+    opened = grasp_synth.Candidate(np.where(np.array(grasp_lib.default_hand_model().flex_mask), 0.0, good.hand_qpos), good.fulcrum_in_palm,
                                    good.axis_in_palm, cost=0.0)
     a = grasp_trials.run_trials(model, held, grasp_trials.DEFAULT_SQUEEZE, duration_s=1.0)
     b = grasp_trials.run_trials(model, opened, grasp_trials.DEFAULT_SQUEEZE, duration_s=1.0)
@@ -136,7 +136,7 @@ def test_flex_margin_keeps_the_back_fingers_flexions_off_their_limits(model):
     margin = grasp_synth.SynthesisTargets(flex_margin=0.35)
     r = grasp_synth.residuals(model, x, margin)[n_base:]
     assert len(r) == 9  # middle, ring and little: three flexions each
-    ring_3 = grasp_lib.dg5f.JOINT_NAMES.index("4_3")  # 1.46 rad in the shipped grip, its limit 1.571
+    ring_3 = grasp_lib.default_hand_model().joint_names.index("4_3")  # 1.46 rad in the shipped grip, its limit 1.571
     k = grasp_synth.BACK_FLEXIONS.index(ring_3)
     assert r[k] == pytest.approx(100.0 * (0.35 - (model.hi[ring_3] - g.hand_qpos[ring_3])), abs=1e-9)
     x_inside = x.copy()

@@ -23,6 +23,7 @@ piece_strike_press: null   # ... and per piece, over both (a table: task.piece_s
                            # (the presets' depths are for five_finger, measured with play-all; matched.yaml played
                            # best with 0.04, 0.035 and, on the full kit, {snare: 0.045, hihat: 0.045, ride: 0.03})
 debounce_s: 0.03
+hand: dg5f                 # dexdrummer/envs/models/hands.py: dg5f (Tesollo DG-5F) or dg5f_no_little (its little finger removed)
 grasp: five_finger         # conf/grasps/: five_finger (five fingers on the stick, finger strokes) or matched (the two-point pinch before it)
 grasp_mode: reactive       # reactive: the policy drives the fingers; fixed: frozen at the grasp
 stick_friction: 1.0
