@@ -21,7 +21,6 @@ imports: the stage applies them.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from typing import Mapping
 
 import numpy as np
 
