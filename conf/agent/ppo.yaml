@@ -10,7 +10,7 @@ gamma: 0.8
 gae_lambda: 0.9
 cells: [512, 512, 512]
 # Exploration: the policy's initial log-std before the tanh, for the arm residual and the fingers.
-# Measured on jazz_hard's planner (F1 0.81) with that noise alone (README, Training): the 20 finger
+# Measured on jazz_hard's planner (F1 0.81) with that noise alone (docs/training.md): the 20 finger
 # targets per hand at exp(-1) drop a stick in every episode (F1 0.00-0.15), at exp(-4) none
 # (0.76-0.80), at exp(-5) 0.84; the arm at exp(-1) keeps the sticks but plays 0.53-0.72, at
 # exp(-2) 0.63-0.72. The paper's (one std for both): init_log_std -1, finger_init_log_std null.
@@ -20,14 +20,14 @@ finger_policy: separate   # separate: with the reactive grasp, one policy networ
                           # for the fingers, each with its own learning rate (lr_schedule=adaptive steers each
                           # by the KL of its own actions); shared: one network for both (the paper's). Shared,
                           # the fingers' tiny std set the rate for the arm too: on jazz_hard 1e-7-9e-6,
-                          # against 7e-7-2e-4 for the arm alone (grasp=fixed) (README, Training)
+                          # against 7e-7-2e-4 for the arm alone (grasp=fixed) (docs/training.md)
 lr: 3.0e-4
 lr_schedule: adaptive     # adaptive: the policy's lr divided / multiplied by 1.5 after a minibatch step that
                           # leaves its KL above 2 x / below 0.5 x target_kl (rsl_rl's rule), the value network's
                           # kept at lr; constant (the paper's); linear / cosine from lr to lr_end over total_frames.
                           # With the fingers' tiny std one step at 3e-4 moved the policy 3.5-11 nats a batch
                           # (kl_batch) and a residual run drifted into dropping the stick; adaptive held
-                          # 0.02-0.04 at lr 1.5e-6-1.8e-5 and played 1.0 from 41k frames, no drops (DEVELOPERS)
+                          # 0.02-0.04 at lr 1.5e-6-1.8e-5 and played 1.0 from 41k frames, no drops (docs/notes/developers_log.md)
 lr_end: 0.0
 lr_bounds: [1.0e-7, 1.0e-3]  # where lr_schedule=adaptive keeps the policy's lr
 target_kl: 0.02           # constant, linear, cosine: the policy stops for the rest of a batch once a

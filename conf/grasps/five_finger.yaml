@@ -42,7 +42,7 @@ pad_rolling: 0   # m, their rolling friction (GraspSpec.pad_rolling)
 # stroke, at 8 ms 0.50-0.52 with the same stroke, at 11 ms the stick drifted 5.9 mm), the ring is a
 # soft spring (2.08 N m/rad) and the middle drives the downstroke (43.6 N m/rad). With
 # conf/planner/default.yaml's stroke the middle and ring touch the shaft 55-76 % of a stroke,
-# against 10-22 % on the arm strokes' settings (found by (1+4)-ES and CMA-ES runs: DEVELOPERS.md,
+# against 10-22 % on the arm strokes' settings (found by (1+4)-ES and CMA-ES runs: docs/notes/developers_log.md,
 # "The back fingers on the shaft", "Servos for the stroke, a stroke for the tempo", "One grip, two
 # holds" and "A steeper press, and the stick meeting the head as over the snare").
 finger_stroke:       # GraspSpec.finger_stroke; arm strokes keep the above

@@ -1,7 +1,7 @@
 # The stick grasp every episode starts from (right hand; the left hand mirrors it).
 # Found by grasp synthesis (an antipodal pinch of the stick between the thumb pad and the index
 # finger's middle phalanx, the stick at 66 degrees to the fingers, clear of every other link) and
-# then chosen among the candidate grasps by simulated strike trials: see DEVELOPERS.md.
+# then chosen among the candidate grasps by simulated strike trials: see docs/notes/developers_log.md.
 hand_qpos:            # rad, the DG-5F joints rj_dg_<finger>_<joint>
   "1_1": 0.6126
   "1_2": -0.7181

@@ -1,5 +1,5 @@
 # @package _global_
-# Fits two cores in <= 150 min (README, "Sweeps and the report"): one Easy and one Hard track of
+# Fits two cores in <= 150 min (docs/sweeps_and_report.md): one Easy and one Hard track of
 # three genres x fixed|reactive x 2 seeds = 24 runs of 32768 frames (16 PPO batches of 2048 from
 # preset=cpu's 32 environments) each, 786k frames in all, about 66 min at the bimanual stage's
 # 200 frames/s (bench train: 221 on rock_easy with 2 x 16), plus about 2 min a run for start-up,

@@ -1,6 +1,6 @@
 # @package _global_
 # The paper's grid and frames: six genres x Easy/Hard x fixed|reactive x 3 seeds = 72 runs of 60M
-# frames (preset=paper: 1024 environments). For a cluster: hydra/launcher=submitit_slurm (README).
+# frames (preset=paper: 1024 environments). For a cluster: hydra/launcher=submitit_slurm (docs/sweeps_and_report.md).
 defaults:
   - override /preset: paper
 hydra:
