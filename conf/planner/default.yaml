@@ -46,7 +46,7 @@ fingers:                # finger strokes (dexdrummer/planning/finger_stroke.py):
   # the ring (a 2.08 N m/rad spring) follows the shaft both ways and opens for the upstroke, the
   # index lifts at the top. Each form found by a CMA-ES run on both tasks at its own rate, scored by
   # the worst of issue 13's goals (docs/notes/developers_log.md, "A steeper press, and the stick meeting the head
-  # as over the snare"); measured with the arm still (`grasp-check mode=fingers`, 20 s): see the
+  # as over the snare"); measured with the arm still (`grasp-check mode=fingers`, 20 s): see
   # docs/grip.md. Other grips need their own (the signs depend on where each finger meets
   # the shaft).
   strike: {thumb: 0.0, index: [0.064, -0.0655, 0.003], middle: [0.0541, 0.1772, 0.2009], ring: [0.1836, 0.0278, -0.0345], little: 0.0}
