@@ -69,10 +69,12 @@ def make_env(overrides: Overrides = (), *, seed: int = 0, transforms: bool = Tru
     """The TorchRL environment of a task, as ``dexdrummer env-info`` builds it (``task=NAME``,
     ``song=``, ``task.KEY=VALUE`` ...): the stage with its observations concatenated into
     ``"observation"`` (``transforms=False``: the bare stage)."""
-    from dexdrummer.envs.torchrl_env import load_task_config
+    from dexdrummer.envs.config import load_task_config
+
+    task_cfg = load_task_config(override_list(overrides))  # a bad config is refused before the stage is imported
     from dexdrummer.envs.torchrl_env import make_env as make_task_env
 
-    return make_task_env(load_task_config(override_list(overrides)), seed=seed, transforms=transforms)
+    return make_task_env(task_cfg, seed=seed, transforms=transforms)
 
 
 def play(overrides: Overrides = ()) -> dict:
@@ -101,14 +103,23 @@ def evaluate_checkpoint(checkpoint: str | None, overrides: Sequence[str]) -> dic
     keys are this evaluation's, anything else changes the run's config (``song=``, ``segment.*``)."""
     from omegaconf import OmegaConf
 
-    from dexdrummer.agents.evaluate import run_eval
+    from dexdrummer.agents.checkpoint import existing_checkpoint
+    from dexdrummer.performance import media_settings
 
     own, rest = split_own(overrides, ("out",))
     media = [o for o in rest if o.split("=", 1)[0].lstrip("+").split(".", 1)[0] in MEDIA_KEYS]
     composed = compose(media)
     cfg = OmegaConf.create({"checkpoint": checkpoint, "out": own.get("out"), "video": composed.video,
                             "audio": composed.audio})
-    return run_eval(cfg, dotlist([o for o in rest if o not in media]))
+    run_overrides = dotlist([o for o in rest if o not in media])
+    # What can be checked without the checkpoint's contents is, before torch is imported.
+    if not checkpoint:
+        raise ConfigError("eval needs checkpoint=PATH (a run directory, a checkpoint or a policy file)")
+    media_settings(cfg)
+    existing_checkpoint(checkpoint, prefer="best")
+    from dexdrummer.agents.evaluate import run_eval
+
+    return run_eval(cfg, run_overrides)
 
 
 def train(overrides: Overrides = ()) -> dict:
@@ -125,11 +136,12 @@ def train_run(overrides: Sequence[str]) -> tuple[dict, Path]:
     from omegaconf import OmegaConf
 
     from dexdrummer.agents.checkpoint import load_checkpoint
-    from dexdrummer.agents.ppo import train as train_config
     from dexdrummer.agents.runs import resumed_config, run_of
     from dexdrummer.performance import run_path
 
     cfg = compose(with_defaults(overrides, TRAIN_DEFAULTS))
+    if not cfg.get("resume"):
+        check_job_config(cfg)  # a resumed run is checked on its own config, which needs the checkpoint
     if cfg.get("resume"):
         # A resumed run continues in its own directory, with its own config.
         run_cfg = OmegaConf.create(load_checkpoint(cfg.resume)["config"])
@@ -138,4 +150,28 @@ def train_run(overrides: Sequence[str]) -> tuple[dict, Path]:
         cfg.out = str(out)
     else:
         out = run_path(cfg.get("out"), "train")  # created once the run is known to start
+    from dexdrummer.agents.ppo import train as train_config
+
     return train_config(cfg, out), out
+
+
+def check_job_config(cfg) -> None:
+    """What a job's composed config can be refused for before torch and the simulator are imported
+    (a refusal then takes a second, not the several the imports take): the agent's settings, the
+    task's, the planner's, the media's, and the song the task plays. The job checks them again
+    where it uses them."""
+    from dexdrummer.agents.setup import agent_config
+    from dexdrummer.envs.config import task_config_from
+    from dexdrummer.envs.episode_score import build_score
+    from dexdrummer.envs.nominal import check_finger_score
+    from dexdrummer.kit import load_kit_layout
+    from dexdrummer.performance import media_settings
+    from dexdrummer.planning.actions import planner_settings
+
+    if cfg.get("agent") is not None:
+        agent_config(cfg)
+    task_cfg = task_config_from(cfg)
+    planner_settings(cfg)
+    media_settings(cfg)
+    score, _ = build_score(task_cfg, load_kit_layout(task_cfg.kit).piece_names)
+    check_finger_score(task_cfg, score)

@@ -142,7 +142,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true")
 
     p = add("bench", jobs.cmd_bench, "run a stage's benchmark")
-    p.add_argument("stage", choices=["music", "env", "planner", "train", "tracker"])
+    p.add_argument("stage", choices=["music", "env", "planner", "train", "tracker", "refusals"])
     p.add_argument("--json", action="store_true")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
     return parser

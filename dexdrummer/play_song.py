@@ -25,12 +25,19 @@ def _best_f1(n_hits: int, n_dropped: int) -> float:
     return 2 * played / (n_hits + played) if n_hits else 1.0
 
 
-def warn_if_long(task_cfg) -> None:
-    """A warning before a long performance is planned: how long, how many hits, and how to play a part."""
-    from dexdrummer.envs.task import build_score
+def target_score(task_cfg):
+    """The score the task's episode plays (a bad song, file or segment is refused here, before the
+    simulator is imported)."""
+    from dexdrummer.envs.episode_score import build_score
     from dexdrummer.kit import load_kit_layout
 
-    score, _ = build_score(task_cfg, load_kit_layout(task_cfg.kit).piece_names)
+    return build_score(task_cfg, load_kit_layout(task_cfg.kit).piece_names)[0]
+
+
+def warn_if_long(task_cfg, score=None) -> None:
+    """A warning before a long performance is planned: how long, how many hits, and how to play a part
+    (``score``: the task's ``target_score``, made here if not given)."""
+    score = target_score(task_cfg) if score is None else score
     seconds = score.end_s + task_cfg.tail_s
     if seconds >= LONG_PERFORMANCE_S:
         log.warning("%s: %d hits over %.0f s (%.2f hits/s); planning and playing take about that long or longer "
@@ -42,16 +49,26 @@ def play(cfg) -> dict:
     """The whole job for a composed config; returns the metrics."""
     from omegaconf import OmegaConf
 
-    from dexdrummer.envs.nominal import nominal_for, nominal_loop
-    from dexdrummer.envs.torchrl_env import make_env, task_config_from
-    from dexdrummer.performance import media_settings, perform, performance_metrics, run_dir, write_performance
+    from dexdrummer.envs.config import camera_names, task_config_from
+    from dexdrummer.envs.nominal import check_finger_score
+    from dexdrummer.performance import media_settings
     from dexdrummer.planning.actions import planner_settings
-    from dexdrummer.rewards import make_reward
 
+    # The input is checked before the simulator and torch are imported (a refusal in a second).
     task_cfg = task_config_from(cfg)
     planner = planner_settings(cfg)  # a bad planner, video or audio config fails here, before anything is written
     media = media_settings(cfg)
-    warn_if_long(task_cfg)
+    score = target_score(task_cfg)  # an unknown song, a file without drums, a segment past the end
+    check_finger_score(task_cfg, score)
+    if media.video.enabled:
+        media.video.check_cameras(camera_names(task_cfg.n_hands))
+    warn_if_long(task_cfg, score)
+
+    from dexdrummer.envs.nominal import nominal_for, nominal_loop
+    from dexdrummer.envs.torchrl_env import make_env
+    from dexdrummer.performance import perform, performance_metrics, run_dir, write_performance
+    from dexdrummer.rewards import make_reward
+
     t0 = time.perf_counter()
     reward = OmegaConf.to_container(cfg.reward, resolve=True) if cfg.get("reward") is not None else None
     env = make_env(task_cfg, seed=int(cfg.get("seed", 0)),  # a bad song or config fails here

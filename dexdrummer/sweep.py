@@ -94,7 +94,7 @@ def check_overrides(name: str, overrides: list[str]) -> None:
 
     from dexdrummer.agents.setup import agent_config
     from dexdrummer.config import check_group_choices
-    from dexdrummer.envs.torchrl_env import task_config_from
+    from dexdrummer.envs.config import task_config_from  # the simulator not imported to check a config
     from dexdrummer.planning.actions import arm_costs
 
     def values(o: str) -> list[str]:

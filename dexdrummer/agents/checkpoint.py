@@ -11,8 +11,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import torch
-
 from dexdrummer.errors import DexDrummerError
 
 # What every checkpoint holds; a training checkpoint (one a run can resume from) also the critic
@@ -43,6 +41,8 @@ def checkpoint_state(frames: int, actor, critic, optim, env, cfg) -> dict:
 
 def _save_atomic(state: dict, path: Path) -> None:
     """A run killed mid-save keeps the previous file."""
+    import torch
+
     tmp = path.with_name(f".{path.name}.tmp")
     torch.save(state, tmp)
     tmp.replace(path)
@@ -50,6 +50,8 @@ def _save_atomic(state: dict, path: Path) -> None:
 
 def save_checkpoint(out: Path, frames: int, actor, critic, optim, env, cfg) -> Path:
     """``checkpoints/step_N.pt`` and a copy as ``checkpoints/last.pt``."""
+    import torch
+
     state = checkpoint_state(frames, actor, critic, optim, env, cfg)
     folder = out / "checkpoints"
     folder.mkdir(parents=True, exist_ok=True)
@@ -81,11 +83,19 @@ def checkpoint_file(path: str | Path, prefer: str = "last") -> Path:
     return folder / "last.pt"
 
 
-def load_checkpoint(path: str | Path, prefer: str = "last", keys=POLICY_KEYS) -> dict:
-    """The checkpoint at ``path`` (``checkpoint_file``), which must hold ``keys``."""
+def existing_checkpoint(path: str | Path, prefer: str = "last") -> Path:
+    """The file ``path`` names (``checkpoint_file``), or a ``CheckpointError`` if there is none."""
     path = checkpoint_file(path, prefer)
     if not path.is_file():
         raise CheckpointError(f"no checkpoint at {path}")
+    return path
+
+
+def load_checkpoint(path: str | Path, prefer: str = "last", keys=POLICY_KEYS) -> dict:
+    """The checkpoint at ``path`` (``checkpoint_file``), which must hold ``keys``."""
+    path = existing_checkpoint(path, prefer)
+    import torch  # here, not on import: a missing checkpoint is refused before torch is imported
+
     try:
         state = torch.load(path, map_location="cpu", weights_only=False)
     except Exception as exc:  # torch raises many kinds for a corrupt file

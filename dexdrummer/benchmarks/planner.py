@@ -13,18 +13,23 @@ SONGS = ("rock_easy", "rock_hard")
 
 
 def run(overrides: list[str]) -> dict:
+    from dexdrummer.config import compose
+    from dexdrummer.envs.config import task_config_from
+
+    # The configs first: a bad override is refused before torch and the simulator are imported.
+    configs = {song: compose(["task=bimanual_song", f"song={song}", *overrides]) for song in SONGS}
+    tasks = {song: task_config_from(cfg) for song, cfg in configs.items()}
     import torch
 
-    from dexdrummer.config import compose
     from dexdrummer.envs.nominal import arm_plan_for
-    from dexdrummer.envs.torchrl_env import make_env, task_config_from
+    from dexdrummer.envs.torchrl_env import make_env
     from dexdrummer.planning.actions import arm_costs
 
     torch.set_num_threads(1)
     result = {}
     for song in SONGS:
-        cfg = compose(["task=bimanual_song", f"song={song}", *overrides])
-        env = make_env(task_config_from(cfg), seed=0, transforms=False)
+        cfg = configs[song]
+        env = make_env(tasks[song], seed=0, transforms=False)
         env.reset()
         task, physics = env.task, env.physics
         # The task's own planning steps, each timed: the plan they make is the one the stage plays.

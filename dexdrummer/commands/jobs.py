@@ -97,6 +97,9 @@ def cmd_export_policy(args: argparse.Namespace) -> int:
         return 0
     if kind != "torchscript":
         raise ConfigError(f"format must be torchscript or checkpoint, not {kind!r}")
+    from dexdrummer.agents.checkpoint import existing_checkpoint
+
+    existing_checkpoint(own["checkpoint"], prefer="best")  # a missing one refused before torch is imported
     from dexdrummer.deploy.export import export_policy, load_policy, meta_path
 
     path = export_policy(own["checkpoint"], own["out"])

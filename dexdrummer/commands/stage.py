@@ -38,19 +38,25 @@ def cmd_env_info(args: argparse.Namespace) -> int:
 
 
 def cmd_render_scene(args: argparse.Namespace) -> int:
+    from dexdrummer.config import ConfigError
+    from dexdrummer.envs.config import camera_names, load_task_config
     from dexdrummer.envs.render import DEFAULT_VIEWS, render_views, write_png
+
     hydra, own = _task_overrides(args.overrides)
     out = own.get("out", "scene.png")
+    # The cameras and the size are checked before the stage is built.
+    known = camera_names(load_task_config(hydra).n_hands)
+    cameras = own["camera"].split(",") if "camera" in own else list(DEFAULT_VIEWS) + [known[-1]]
+    unknown = [c for c in cameras if c not in known]
+    if unknown:
+        raise ConfigError(f"unknown camera {', '.join(unknown)} (cameras: {', '.join(known)})")
+    try:
+        width, height = int(own.get("width", 640)), int(own.get("height", 480))
+    except ValueError:
+        raise ConfigError("width and height must be whole numbers of pixels") from None
     env = make_env(hydra, transforms=False)
     env.reset()
-    task = env.task
-    cameras = own["camera"].split(",") if "camera" in own else list(DEFAULT_VIEWS) + [task.camera_names()[-1]]
-    unknown = [c for c in cameras if c not in task.camera_names()]
-    if unknown:
-        from dexdrummer.config import ConfigError
-
-        raise ConfigError(f"unknown camera {', '.join(unknown)} (cameras: {', '.join(task.camera_names())})")
-    image = render_views(env.physics, cameras, int(own.get("width", 640)), int(own.get("height", 480)))
+    image = render_views(env.physics, cameras, width, height)
     path = write_png(image, out)
     print(f"wrote {path} ({', '.join(cameras)})")
     return 0
@@ -59,25 +65,33 @@ def cmd_render_scene(args: argparse.Namespace) -> int:
 def cmd_grasp_check(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
-    from dexdrummer.config import ConfigError
-    from dexdrummer.envs.grasp_check import (DEFAULT_LIFT, DEFAULT_PRESS, RAMP_S,
-                                             check_finger_strokes, check_grasp)
-    from dexdrummer.envs.torchrl_env import load_task_config
+    from dexdrummer.config import ConfigError, compose
+    from dexdrummer.envs.config import task_config_from
+    from dexdrummer.envs.grasp_check import DEFAULT_LIFT, DEFAULT_PRESS, RAMP_S
 
+    # Every option is checked before the stage (MuJoCo) is imported.
     hydra, own = _task_overrides(args.overrides)
     mode = own.get("mode", "arm")
     if mode not in ("arm", "fingers"):
         raise ConfigError(f"grasp-check mode must be 'arm' or 'fingers', not {mode!r}")
-    cfg = load_task_config(hydra)
+    composed = compose(hydra)
+    cfg = task_config_from(composed)
     if mode == "fingers":
-        from dexdrummer.config import compose
         from dexdrummer.planning.actions import finger_params
 
-        stroke = finger_params(compose(hydra))
-        rates = [_positive(own, "rate_hz", r) for r in own.get("rate_hz", "2,4").split(",")]
-        reports = check_finger_strokes(replace(cfg, grasp_mode="reactive"), rates_hz=rates,
-                                       duration_s=_positive(own, "duration_s", own.get("duration_s", 20.0)),
-                                       lift=float(own.get("lift", stroke.lift)), stroke=stroke)
+        stroke = finger_params(composed)
+        rates = [_stroke_rate(own, r, cfg.control_timestep) for r in own.get("rate_hz", "2,4").split(",")]
+        duration_s = _positive(own, "duration_s", own.get("duration_s", 20.0))
+        slowest = min(rates)
+        if duration_s * slowest < 1.0:
+            raise ConfigError(f"duration_s must hold a whole stroke: at least {1.0 / slowest:g} s at "
+                              f"rate_hz={slowest:g}, not {duration_s:g}")
+        lift = _positive(own, "lift", own.get("lift", stroke.lift))
+        reactive = replace(cfg, grasp_mode="reactive")
+
+        from dexdrummer.envs.grasp_check import check_finger_strokes
+
+        reports = check_finger_strokes(reactive, rates_hz=rates, duration_s=duration_s, lift=lift, stroke=stroke)
         if args.json:
             print(json.dumps({"finger_strokes": [r.to_dict() for r in reports]}))
             return 0
@@ -87,15 +101,18 @@ def cmd_grasp_check(args: argparse.Namespace) -> int:
                   f"{r.impact_speed_mean} m/s, hold {r.hold_ratio}, max drift {r.max_drift_mm} mm, "
                   f"finger contact {r.finger_contact_fraction}")
         return 0
-    duration_s, rate_hz = (_positive(own, key, own.get(key, default)) for key, default in
-                           (("duration_s", 20.0), ("rate_hz", 2.0)))
+    duration_s = _positive(own, "duration_s", own.get("duration_s", 20.0))
+    rate_hz = _stroke_rate(own, own.get("rate_hz", 2.0), cfg.control_timestep)
     if duration_s < RAMP_S + 1.0 / rate_hz:
         raise ConfigError(f"duration_s must leave a strike after the {RAMP_S:g} s ramp: at least "
                           f"{RAMP_S + 1.0 / rate_hz:g} s at rate_hz={rate_hz:g}, not {duration_s:g}")
     lift, press = (_positive(own, key, own.get(key, default)) for key, default in
                    (("lift", DEFAULT_LIFT), ("press", DEFAULT_PRESS)))
-    modes = own.get("grasp_mode", "reactive,fixed").split(",")
-    reports = [check_grasp(replace(cfg, grasp_mode=mode), duration_s, rate_hz, lift, press) for mode in modes]
+    tasks = [replace(cfg, grasp_mode=m) for m in own.get("grasp_mode", "reactive,fixed").split(",")]
+
+    from dexdrummer.envs.grasp_check import check_grasp
+
+    reports = [check_grasp(task, duration_s, rate_hz, lift, press) for task in tasks]
     if args.json:
         print(json.dumps([r.to_dict() for r in reports]))
         return 0
@@ -104,6 +121,21 @@ def cmd_grasp_check(args: argparse.Namespace) -> int:
               f"{r.hold_ratio}, max drift {r.max_drift_mm} mm, hits {r.hits} of {r.strikes} strikes "
               f"({r.single_hit_strikes} with exactly one), impact speed {r.impact_speed_range} m/s")
     return 0
+
+
+def _stroke_rate(own: dict, value, control_timestep: float) -> float:
+    """A stroke rate (``rate_hz``) the control loop can make: a strike and a lift each take at least
+    one control step, so at most half the control rate (10 Hz at 20 Hz); above it every step would
+    land in the same phase of the stroke and the stick would never strike (1000 Hz once ran
+    20 000 cycles for no hit, without a word)."""
+    from dexdrummer.config import ConfigError
+
+    rate = _positive(own, "rate_hz", value)
+    limit = 0.5 / control_timestep
+    if rate > limit + 1e-9:
+        raise ConfigError(f"rate_hz={rate:g} is faster than the control loop can stroke: a strike and a lift take "
+                          f"a control step each ({control_timestep:g} s), so at most {limit:g} Hz")
+    return rate
 
 
 def _positive(own: dict, key: str, value) -> float:
@@ -122,7 +154,6 @@ def _positive(own: dict, key: str, value) -> float:
 def _synthesis_targets(own: dict):
     """``SynthesisTargets`` from grasp-synth's ``back_sides=middle:palm,ring:away`` and ``flex_margin=0.35``."""
     from dexdrummer.config import ConfigError
-    from dexdrummer.envs.grasp_synth import SynthesisTargets
 
     sides = {}
     for item in filter(None, str(own.get("back_sides", "")).split(",")):
@@ -132,6 +163,8 @@ def _synthesis_targets(own: dict):
         margin = float(own.get("flex_margin", 0.0))
     except ValueError:
         raise ConfigError(f"flex_margin must be a number of radians, not {own['flex_margin']!r}") from None
+    from dexdrummer.envs.grasp_synth import SynthesisTargets
+
     try:
         return SynthesisTargets(back_sides=sides, flex_margin=margin)
     except ValueError as exc:
@@ -142,13 +175,13 @@ def cmd_grasp_synth(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from dexdrummer.config import ConfigError, compose
-    from dexdrummer.envs import grasp_synth, grasp_trials
-    from dexdrummer.envs.torchrl_env import load_task_config
+    from dexdrummer.envs.config import task_config_from
     from dexdrummer.planning.actions import finger_params
 
+    # The options are checked before the simulator is imported.
     own, hydra = split_own(args.overrides, ("out", "n_starts", "seed", "top", "back_sides", "flex_margin"))
-    cfg = load_task_config(hydra)
-    targets = _synthesis_targets(own)
+    composed = compose(hydra)
+    cfg = task_config_from(composed)
     out = Path(own.get("out", "conf/grasps/synthesised.yaml"))
     if out.is_dir():
         raise ConfigError(f"out={out} is a directory: give the grasp file's path")
@@ -158,13 +191,17 @@ def cmd_grasp_synth(args: argparse.Namespace) -> int:
         raise ConfigError("n_starts, seed and top must be integers") from None
     if n_starts < 1 or top < 1:
         raise ConfigError("n_starts and top must be at least 1")
+    stroke = finger_params(composed)
+    targets = _synthesis_targets(own)
+
+    from dexdrummer.envs import grasp_synth, grasp_trials
+
     model = grasp_synth.GripModel(timestep=cfg.physics_timestep,
                                   pad_torsion=grasp_trials.DEFAULT_SQUEEZE.get("pad_torsion"),
                                   pad_rolling=grasp_trials.DEFAULT_SQUEEZE.get("pad_rolling"),
                                   back_timeconst=grasp_trials.DEFAULT_SQUEEZE.get("back_timeconst"))
     print(f"searching from {n_starts} starts (seed {seed}) ...", file=sys.stderr)
     candidates = grasp_synth.synthesise(n_starts=n_starts, seed=seed, model=model, targets=targets)
-    stroke = finger_params(compose(hydra))
     ranked = grasp_trials.rank(candidates, model, top=top, stroke=stroke,
                                progress=lambda k, n: print(f"trial {k}/{n}", file=sys.stderr))
     best, trial = ranked[0]

@@ -486,14 +486,8 @@ def deploy(own: Mapping[str, str], run_overrides=None, deploy_overrides: Sequenc
     """
     from omegaconf import OmegaConf
 
-    from dexdrummer.agents.checkpoint import load_checkpoint
-    from dexdrummer.agents.evaluate import checked_run_overrides
-    from dexdrummer.agents.setup import agent_config, planner_for, task_configs
+    from dexdrummer.agents.checkpoint import existing_checkpoint, load_checkpoint
     from dexdrummer.config import ConfigError
-    from dexdrummer.deploy.export import export_policy, load_policy
-    from dexdrummer.deploy.robot import SimTwinRobot, TwinSettings
-    from dexdrummer.deploy.tracker import StickTracker, TrackerConfig
-    from dexdrummer.performance import performance_metrics, run_dir, write_performance
 
     twin_cfg = load_twin_config(deploy_overrides)
     robot_kind = own.get("robot", twin_cfg.get("robot", "sim_twin"))
@@ -504,6 +498,14 @@ def deploy(own: Mapping[str, str], run_overrides=None, deploy_overrides: Sequenc
         raise DeployError(f"mode must be closed or open, not {mode!r}")
     if not own.get("checkpoint"):
         raise ConfigError("deploy needs checkpoint=PATH (a run directory or a .pt file)")
+    existing_checkpoint(own["checkpoint"], prefer="best")  # a missing one refused before torch is imported
+    from dexdrummer.agents.evaluate import checked_run_overrides
+    from dexdrummer.agents.setup import agent_config, planner_for, task_configs
+    from dexdrummer.deploy.export import export_policy, load_policy
+    from dexdrummer.deploy.robot import SimTwinRobot, TwinSettings
+    from dexdrummer.deploy.tracker import StickTracker, TrackerConfig
+    from dexdrummer.performance import performance_metrics, run_dir, write_performance
+
     twin_cfg["latency_ms"] = _number(own, "latency_ms", twin_cfg.get("latency_ms", 20.0))
     twin_cfg["noise_std"] = _number(own, "noise_std", twin_cfg.get("noise_std", 0.0))
     settings = TwinSettings.from_dict(twin_cfg)

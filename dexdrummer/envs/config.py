@@ -11,6 +11,16 @@ from dexdrummer.planning.hands import HandCosts
 from dexdrummer.planning.primitives import PrimitiveParams
 
 
+# The stage's cameras: its fixed views, then a close-up of each hand (``panda_right/hand_right/closeup``).
+VIEWS = ("drummer", "front", "overhead", "side", "behind")
+HAND_SIDES = ("right", "left")  # as envs.stage_binding.HAND_NAMES
+
+
+def camera_names(n_hands: int) -> list[str]:
+    """The cameras of a stage with ``n_hands`` arms (``SongTask.camera_names``), known before it is built."""
+    return [*VIEWS, *(f"panda_{s}/hand_{s}/closeup" for s in HAND_SIDES[:n_hands])]
+
+
 @dataclass(frozen=True)
 class VariationConfig:
     """Half-widths of per-episode uniform variations (0 turns one off)."""
@@ -115,3 +125,41 @@ class TaskConfig:
         if isinstance(data.get("hands"), Mapping):
             data["hands"] = typed(HandCosts, data["hands"], "planner.hands")
         return typed(cls, data, "task")
+
+
+def load_task_config(overrides=(), name: str | None = None) -> TaskConfig:
+    """The task config composed by hydra from ``conf/`` (``task=NAME`` and ``task.KEY=VALUE``)."""
+    from dexdrummer.config import compose
+
+    overrides = list(overrides)
+    if name is not None:
+        overrides = [f"task={name}"] + overrides
+    return task_config_from(compose(overrides))
+
+
+def task_config_from(cfg) -> TaskConfig:
+    """The task config of a composed root config, its shortcuts (``song=``, ``tempo_factor=``...) applied."""
+    import typing
+
+    from omegaconf import DictConfig, OmegaConf
+
+    from dexdrummer.config import ConfigError, coerce
+
+    if not isinstance(cfg.get("task"), DictConfig):
+        raise ConfigError(f"task must be a task config, not {cfg.get('task')!r} (task=NAME chooses one when a "
+                          "config is composed)")
+    task = OmegaConf.to_container(cfg.task, resolve=True)
+    # (the task's key, the root shortcut a user types for it)
+    shortcuts = {"song": "song", "tempo_factor": "tempo_scale", "mapping": "mapping", "n_hands": "hands",
+                 "grasp_mode": "grasp", "segment_start_s": "segment.start_s", "segment_duration_s": "segment.duration_s"}
+    hints = typing.get_type_hints(TaskConfig)
+    for key, short in shortcuts.items():
+        value = OmegaConf.select(cfg, short)
+        if value is not None:
+            task[key] = coerce(value, hints[key], short)  # a wrong value names what the user typed
+    if cfg.get("planner") is not None:
+        task["primitives"] = OmegaConf.to_container(cfg.planner.primitives, resolve=True)
+        task["stroke"] = cfg.planner.get("stroke", "arm")
+        if cfg.planner.get("hands") is not None:
+            task["hands"] = OmegaConf.to_container(cfg.planner.hands, resolve=True)
+    return TaskConfig.from_dict(task)

@@ -15,9 +15,10 @@ from dataclasses import asdict, dataclass, replace
 import numpy as np
 
 from dexdrummer.description.panda import SERVO_LAG_S
-from dexdrummer.envs.composer_env import make_composer_env
 from dexdrummer.envs.config import TaskConfig
-from dexdrummer.envs.scripted import plan_stroke, stroke_targets
+
+# The stage (MuJoCo, dm_control) is imported by the checks themselves, so that ``grasp-check``
+# refuses a bad option before importing it.
 
 RAMP_S = 1.0  # from the starting pose to the top of the first stroke
 
@@ -51,6 +52,9 @@ DEFAULT_PRESS = 0.02  # m below the surface at the bottom: a sharp, shallow reve
 def check_grasp(cfg: TaskConfig, duration_s: float = 20.0, rate_hz: float = 2.0, lift: float = DEFAULT_LIFT,
                 press: float = DEFAULT_PRESS, seed: int = 0, record=None) -> GraspReport:
     """Runs the strike script and measures the grasp (see the module docstring)."""
+    from dexdrummer.envs.composer_env import make_composer_env
+    from dexdrummer.envs.scripted import plan_stroke, stroke_targets
+
     # The song only sets the episode's length here: stretch it to cover the strikes.
     cfg = replace(cfg, stroke="arm", terminate_on_drop=False, lead_in_s=0.0, tail_s=0.0)
     cfg = replace(cfg, tail_s=max(duration_s + 0.1 - _song_length(cfg), 0.0))
@@ -156,6 +160,9 @@ def check_finger_strokes(cfg: TaskConfig, rates_hz=(2.0, 4.0), duration_s: float
     run = replace(cfg, stroke="fingers", terminate_on_drop=False, lead_in_s=0.0, tail_s=0.0)
     run = replace(run, tail_s=max(duration_s + RAMP_S + 0.1 - _song_length(run), 0.0))
     # One stage for every rate: each starts from the same settled state after a reset.
+    from dexdrummer.envs.composer_env import make_composer_env
+    from dexdrummer.envs.scripted import plan_stroke
+
     env = make_composer_env(run, seed=seed)
     for rate in rates_hz:
         env.reset()

@@ -11,8 +11,8 @@ from dexdrummer.description.drumstick import BUTT_X, TIP_X
 from dexdrummer.planning.actions import (Nominal, PlannerSettings, arm_stroke_nominal, finger_stroke_nominal,
                                          servo_commands)
 
-__all__ = ["Nominal", "PlannerSettings", "arm_frames", "arm_plan_for", "arm_nominal", "finger_nominal",
-           "finger_loop", "nominal_for", "nominal_loop", "open_loop", "servo_commands"]
+__all__ = ["Nominal", "PlannerSettings", "arm_frames", "arm_plan_for", "arm_nominal", "check_finger_score",
+           "finger_nominal", "finger_loop", "nominal_for", "nominal_loop", "open_loop", "servo_commands"]
 
 
 def _pose(pos, mat) -> np.ndarray:
@@ -69,6 +69,31 @@ def arm_nominal(task, arm_plan) -> Nominal:
     return arm_stroke_nominal(arm_plan, task.settled.hand_targets)
 
 
+def check_finger_score(task_cfg, score) -> None:
+    """What finger strokes cannot play, refused before the stage is built (``planner.stroke=fingers``;
+    ``score``: the episode's, ``envs.episode_score.build_score``). Their profiles were found for an arm
+    held still over one drum, and they play only such a score: one piece. Measured (issue 37):
+    exercise_120 on the full kit (one hand on the snare, the other idle) and on the pad and cymbal
+    F1 1.0, held 1.0, as on the single drum; rock_easy on the full kit, one hand on the snare and the
+    other on the hi-hat, F1 0.15 with the hi-hat's stick dropped (held 0.50) and not a word said."""
+    from dexdrummer.config import ConfigError
+
+    if task_cfg.stroke != "fingers":
+        return
+    if task_cfg.grasp_mode != "reactive":
+        raise ConfigError("planner.stroke=fingers needs the reactive grasp (grasp=reactive)")
+    _check_one_piece(task_cfg.name, score)
+
+
+def _check_one_piece(task_name: str, score) -> None:
+    from dexdrummer.config import ConfigError
+
+    pieces = [piece for piece, n in score.hits_per_piece().items() if n]
+    if len(pieces) > 1:
+        raise ConfigError(f"planner.stroke=fingers strokes with the arm still over one drum; {score.name} on task "
+                          f"{task_name} plays {len(pieces)} pieces ({', '.join(pieces)}): use planner.stroke=arm")
+
+
 def finger_nominal(task, physics, params) -> Nominal:
     """Finger strokes alone (``planner.stroke=fingers``): each arm moves over 0.3 s to hold its
     stick's settled tip ``params.lift`` above the one piece its hand plays and stays there; the
@@ -80,6 +105,7 @@ def finger_nominal(task, physics, params) -> Nominal:
 
     if task.cfg.grasp_mode != "reactive":
         raise ConfigError("planner.stroke=fingers needs the reactive grasp (grasp=reactive)")
+    _check_one_piece(task.cfg.name, task.score)
     try:  # the offsets this hand's fingers can take
         STROKE_FINGERS.check(params)
     except ValueError as exc:

@@ -1,52 +1,25 @@
 """What the stage plays and how the planner is asked: the target score and the stick plan.
 
-``build_score`` turns a task config into the episode's target score. ``StagePlanMixin`` is the
-part of ``SongTask`` that reads the stage's geometry into ``PlanInputs`` and asks
-``dexdrummer.planning`` which hand plays each hit and where the sticks go at every control step.
+``build_score`` (``envs.episode_score``) turns a task config into the episode's target score.
+``StagePlanMixin`` is the part of ``SongTask`` that reads the stage's geometry into ``PlanInputs``
+and asks ``dexdrummer.planning`` which hand plays each hit and where the sticks go at every
+control step.
 """
 
 from __future__ import annotations
 
 import logging
-from collections import Counter
 from dataclasses import dataclass
 
 import numpy as np
 
-from dexdrummer.envs.config import TaskConfig
+from dexdrummer.envs.episode_score import build_score  # noqa: F401 (read from here too)
 from dexdrummer.envs.models import drumstick
-from dexdrummer.kit import get_mapping
-from dexdrummer.music.library import resolve_song
-from dexdrummer.music.score import Hit, Score, ScoreError
 from dexdrummer.planning.hands import HandAssignment, assign_hands, assign_one_hand
 from dexdrummer.planning.primitives import kit_surfaces, move_climb, stick_plan, unshared_pieces
 from dexdrummer.planning.types import StickPlan
 
 log = logging.getLogger(__name__)
-
-
-def build_score(cfg: TaskConfig, piece_names: tuple[str, ...]) -> tuple[Score, dict[str, int]]:
-    """The target score of an episode: the song slowed, cut, mapped, merged, after a lead-in."""
-    mapping = get_mapping(cfg.mapping)
-    score = resolve_song(cfg.song, mapping).stretch(cfg.tempo_factor)
-    if not len(score):
-        # A file of kick drums (or of notes the mapping does not know) would otherwise play
-        # nothing and score F1 1.0 against its empty score.
-        raise ScoreError(f"{cfg.song}: no playable drums (kick and hi-hat pedal are not played; the mapping "
-                         f"{cfg.mapping!r} maps none of its notes to a piece)")
-    score = score.segment(cfg.segment_start_s, cfg.segment_duration_s)
-    score = score.merge_flams(cfg.flam_window_s)
-    kept = [h for h in score if h.piece in piece_names]
-    dropped = dict(Counter(h.piece for h in score if h.piece not in piece_names))
-    if dropped and not kept:
-        raise ScoreError(f"{cfg.song}: the kit {cfg.kit!r} has none of its pieces ({', '.join(dropped)})")
-    if dropped:
-        log.warning("kit %s has no %s: %d hits dropped", cfg.kit, ", ".join(dropped), sum(dropped.values()))
-    elif not kept:
-        log.warning("%s: no hits between %g s and the segment's end: nothing to play", cfg.song,
-                    cfg.segment_start_s)
-    shifted = tuple(Hit(h.time_s + cfg.lead_in_s, h.piece, h.velocity) for h in kept)
-    return Score(shifted, score.name, score.tempo_bpm, score.end_s + cfg.lead_in_s), dropped
 
 
 @dataclass(frozen=True)

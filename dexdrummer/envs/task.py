@@ -151,7 +151,9 @@ class SongTask(StageBindingMixin, GraspStateMixin, ObservationsMixin, StagePlanM
         return self._task_observables
 
     def camera_names(self) -> list[str]:
-        return ["drummer", "front", "overhead", "side", "behind"] + [f"panda_{s}/hand_{s}/closeup" for s in HAND_NAMES[: self.n_hands]]
+        from dexdrummer.envs.config import camera_names
+
+        return camera_names(self.n_hands)
 
     @property
     def step_index(self) -> int:

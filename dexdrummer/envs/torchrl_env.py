@@ -15,7 +15,8 @@ from typing import Any, Mapping
 import numpy as np
 from torchrl.envs import CatTensors, EnvBase, ParallelEnv, Transform, TransformedEnv
 
-from dexdrummer.envs.config import TaskConfig
+# load_task_config and task_config_from live with TaskConfig (no simulator needed): read from here too.
+from dexdrummer.envs.config import TaskConfig, load_task_config, task_config_from  # noqa: F401
 from dexdrummer.envs.drum_env import OBSERVATION_KEYS, DrumEnv  # noqa: F401 (both read from here too)
 from dexdrummer.envs.stage_batch import StageBatch
 
@@ -120,41 +121,3 @@ def make_parallel_env(cfg: Mapping[str, Any] | TaskConfig, num_workers: int, tra
     task_cfg = cfg if isinstance(cfg, TaskConfig) else TaskConfig.from_dict(cfg)
     return SleepyParallelEnv(num_workers, functools.partial(make_env, task_cfg, transforms=transforms),
                              mp_start_method="fork", use_buffers=use_buffers)
-
-
-def load_task_config(overrides=(), name: str | None = None) -> TaskConfig:
-    """The task config composed by hydra from ``conf/`` (``task=NAME`` and ``task.KEY=VALUE``)."""
-    from dexdrummer.config import compose
-
-    overrides = list(overrides)
-    if name is not None:
-        overrides = [f"task={name}"] + overrides
-    return task_config_from(compose(overrides))
-
-
-def task_config_from(cfg) -> TaskConfig:
-    """The task config of a composed root config, its shortcuts (``song=``, ``tempo_factor=``...) applied."""
-    import typing
-
-    from omegaconf import DictConfig, OmegaConf
-
-    from dexdrummer.config import ConfigError, coerce
-
-    if not isinstance(cfg.get("task"), DictConfig):
-        raise ConfigError(f"task must be a task config, not {cfg.get('task')!r} (task=NAME chooses one when a "
-                          "config is composed)")
-    task = OmegaConf.to_container(cfg.task, resolve=True)
-    # (the task's key, the root shortcut a user types for it)
-    shortcuts = {"song": "song", "tempo_factor": "tempo_scale", "mapping": "mapping", "n_hands": "hands",
-                 "grasp_mode": "grasp", "segment_start_s": "segment.start_s", "segment_duration_s": "segment.duration_s"}
-    hints = typing.get_type_hints(TaskConfig)
-    for key, short in shortcuts.items():
-        value = OmegaConf.select(cfg, short)
-        if value is not None:
-            task[key] = coerce(value, hints[key], short)  # a wrong value names what the user typed
-    if cfg.get("planner") is not None:
-        task["primitives"] = OmegaConf.to_container(cfg.planner.primitives, resolve=True)
-        task["stroke"] = cfg.planner.get("stroke", "arm")
-        if cfg.planner.get("hands") is not None:
-            task["hands"] = OmegaConf.to_container(cfg.planner.hands, resolve=True)
-    return TaskConfig.from_dict(task)

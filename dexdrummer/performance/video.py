@@ -62,16 +62,22 @@ class VideoSettings:
             data["cameras"] = [c.strip() for c in data["cameras"].split(",") if c.strip()]
         return typed(cls, data, "video")
 
-    def check(self, task, physics) -> list[str]:
-        """The model's names of the views, in tile order; an unknown camera, or a view larger than
-        the stage's offscreen buffer, is a ``ConfigError`` (a job checks before it plans)."""
+    def check_cameras(self, known: list[str]) -> list[str]:
+        """The model's names of the views, in tile order, each one of ``known`` (a task's
+        ``camera_names``), or a ``ConfigError``: what ``check`` asks of the names, which a job asks
+        before it builds the stage (``envs.config.camera_names``)."""
         names = [CAMERA_ALIASES.get(c, c) for c in self.cameras]
-        known = task.camera_names()
         unknown = [c for c, n in zip(self.cameras, names) if n not in known]
         if unknown:
             aliases = [a for a, n in CAMERA_ALIASES.items() if n in known]
             raise ConfigError(f"video.cameras: unknown camera {', '.join(unknown)} (cameras: "
                               f"{', '.join([*known, *aliases])})")
+        return names
+
+    def check(self, task, physics) -> list[str]:
+        """The model's names of the views, in tile order; an unknown camera, or a view larger than
+        the stage's offscreen buffer, is a ``ConfigError`` (a job checks before it plans)."""
+        names = self.check_cameras(task.camera_names())
         vis = physics.model.ptr.vis.global_
         if self.width > vis.offwidth or self.height > vis.offheight:
             raise ConfigError(f"video.width x video.height is at most {vis.offwidth} x {vis.offheight} (the "
