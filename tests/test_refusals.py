@@ -2,6 +2,7 @@
 heavy imports (issue 37). The cases are ``dexdrummer bench refusals``' (which times them; no timing
 is asserted here)."""
 
+import re
 import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor
@@ -57,14 +58,26 @@ def test_refusals_come_before_torch_and_the_simulator(tmp_path):
     assert proc.stdout == "[]", proc.stdout
 
 
-def test_finger_strokes_play_one_piece_on_any_kit():
-    # Measured: exercise_120 (the snare alone) with planner.stroke=fingers scores F1 1.0, held 1.0,
-    # on the single drum, on the pad and cymbal and on the full kit; rock_easy (snare and hi-hat, one a
-    # hand) on the full kit F1 0.15, a stick dropped; ccdd (both on one hand) was refused already.
+def test_finger_strokes_play_one_drum_on_any_kit(tmp_path):
+    # Measured (F1, held): the snare alone (exercise_120) 1.0, 1.0 on every kit, the toms alone on the
+    # full kit likewise; the hi-hat alone 0.0, 0.52 on the full kit (0.84, 0.99 on the pad and cymbal);
+    # rock_easy (snare and hi-hat, one a hand) on the full kit 0.15, a stick dropped.
+    import mido
+
     from dexdrummer.config import ConfigError, compose
     from dexdrummer.envs.config import task_config_from
     from dexdrummer.envs.nominal import check_finger_score
     from dexdrummer.play_song import target_score
+
+    def only(name, note):
+        track = mido.MidiTrack([mido.MetaMessage("set_tempo", tempo=500_000, time=0)])
+        for i in range(4):
+            track.append(mido.Message("note_on", channel=9, note=note, velocity=100, time=0 if i == 0 else 450))
+            track.append(mido.Message("note_off", channel=9, note=note, velocity=0, time=30))
+        mid = mido.MidiFile(type=0, ticks_per_beat=480)
+        mid.tracks.append(track)
+        mid.save(tmp_path / name)
+        return tmp_path / name
 
     def check(*overrides):
         task = task_config_from(compose(["planner.stroke=fingers", *overrides]))
@@ -72,10 +85,12 @@ def test_finger_strokes_play_one_piece_on_any_kit():
 
     for task in ("unimanual_exercise", "unimanual_two_drum", "bimanual_song"):
         check(f"task={task}", "song=exercise_120")
-    for task, song, pieces in (("bimanual_song", "rock_easy", "2 pieces (snare, hihat)"),
-                               ("unimanual_two_drum", "ccdd", "2 pieces (snare, hihat)")):
-        with pytest.raises(ConfigError, match=rf"{song} on task {task} plays {pieces}: use planner.stroke=arm"):
-            check(f"task={task}", f"song={song}")
+    check(f"song={only('toms.mid', 48)}", "tempo_scale=1")
+    for args, what in ((["song=rock_easy"], "rock_easy on task bimanual_song plays 2 pieces (snare, hihat)"),
+                       (["task=unimanual_two_drum", "song=ccdd"], "ccdd on task unimanual_two_drum plays 2 pieces"),
+                       ([f"song={only('hats.mid', 42)}"], "hats on task bimanual_song plays the hihat, a cymbal")):
+        with pytest.raises(ConfigError, match=rf"over one drum; {re.escape(what)}.*: use planner\.stroke=arm"):
+            check(*args)
     check("song=rock_easy", "planner.stroke=arm")  # the arm's strokes play anything
     with pytest.raises(ConfigError, match="needs the reactive grasp"):
         check("task=unimanual_exercise", "grasp=fixed")

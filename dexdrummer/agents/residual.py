@@ -24,7 +24,7 @@ from tensordict import TensorDictBase
 from torchrl.data import Bounded, Composite
 from torchrl.envs import Transform
 
-CONTROLS = ("residual", "scratch", "planner_only")
+from dexdrummer.agents.controls import CONTROLS  # noqa: F401 (read from here too)
 
 
 class ResidualAction(Transform):

@@ -66,7 +66,7 @@ class AgentConfig:
     eval_seed: int = 0
 
     def __post_init__(self) -> None:
-        from dexdrummer.agents.residual import CONTROLS
+        from dexdrummer.agents.controls import CONTROLS
 
         problems = []
         if self.name != "ppo":

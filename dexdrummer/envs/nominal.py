@@ -72,26 +72,31 @@ def arm_nominal(task, arm_plan) -> Nominal:
 def check_finger_score(task_cfg, score) -> None:
     """What finger strokes cannot play, refused before the stage is built (``planner.stroke=fingers``;
     ``score``: the episode's, ``envs.episode_score.build_score``). Their profiles were found for an arm
-    held still over one drum, and they play only such a score: one piece. Measured (issue 37):
-    exercise_120 on the full kit (one hand on the snare, the other idle) and on the pad and cymbal
-    F1 1.0, held 1.0, as on the single drum; rock_easy on the full kit, one hand on the snare and the
-    other on the hi-hat, F1 0.15 with the hi-hat's stick dropped (held 0.50) and not a word said."""
+    held still over one drum, and they play only such a score: one piece, a drum. Measured (issue 37),
+    F1 and stick held: the snare alone (exercise_120) 1.0 / 1.0 on the single drum, the pad and cymbal
+    and the full kit; the high or the floor tom alone on the full kit 1.0 / 1.0; the hi-hat alone 0.0 /
+    0.52 on the full kit and 0.84 / 0.99 on the pad and cymbal; rock_easy on the full kit (snare and
+    hi-hat, one hand each) 0.15 / 0.50, the hi-hat's stick dropped, and not a word said."""
     from dexdrummer.config import ConfigError
 
     if task_cfg.stroke != "fingers":
         return
     if task_cfg.grasp_mode != "reactive":
         raise ConfigError("planner.stroke=fingers needs the reactive grasp (grasp=reactive)")
-    _check_one_piece(task_cfg.name, score)
+    _check_one_drum(task_cfg, score)
 
 
-def _check_one_piece(task_name: str, score) -> None:
+def _check_one_drum(task_cfg, score) -> None:
     from dexdrummer.config import ConfigError
+    from dexdrummer.kit import load_kit_layout
 
     pieces = [piece for piece, n in score.hits_per_piece().items() if n]
-    if len(pieces) > 1:
+    what = f"{len(pieces)} pieces ({', '.join(pieces)})" if len(pieces) > 1 else None
+    if len(pieces) == 1 and load_kit_layout(task_cfg.kit).pieces[pieces[0]].kind != "drum":
+        what = f"the {pieces[0]}, a {load_kit_layout(task_cfg.kit).pieces[pieces[0]].kind}"
+    if what:
         raise ConfigError(f"planner.stroke=fingers strokes with the arm still over one drum; {score.name} on task "
-                          f"{task_name} plays {len(pieces)} pieces ({', '.join(pieces)}): use planner.stroke=arm")
+                          f"{task_cfg.name} plays {what}: use planner.stroke=arm")
 
 
 def finger_nominal(task, physics, params) -> Nominal:
@@ -105,7 +110,7 @@ def finger_nominal(task, physics, params) -> Nominal:
 
     if task.cfg.grasp_mode != "reactive":
         raise ConfigError("planner.stroke=fingers needs the reactive grasp (grasp=reactive)")
-    _check_one_piece(task.cfg.name, task.score)
+    _check_one_drum(task.cfg, task.score)
     try:  # the offsets this hand's fingers can take
         STROKE_FINGERS.check(params)
     except ValueError as exc:
