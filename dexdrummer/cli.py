@@ -36,6 +36,17 @@ def _positive_float(text: str) -> float:
     return value
 
 
+def _positive_int(text: str) -> int:
+    """argparse type: a whole number above zero (a usage error, exit 2, otherwise)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{text} must be a positive whole number")
+    return value
+
+
 # Parser ------------------------------------------------------------------------------------------
 
 class _Parser(argparse.ArgumentParser):
@@ -62,6 +73,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("song", metavar="PATH_OR_NAME")
     p.add_argument("--json", action="store_true")
     p.add_argument("--hits", action="store_true", help="list every hit")
+    p.add_argument("--repeat", type=_positive_int, default=1, metavar="N",
+                   help="the song N times over, whole bars apart (what play's repeat=N plays)")
     p.add_argument("--mapping", default=None, help="note mapping: default, two_drum or a .yaml/.json file")
 
     p = add("score-hits", music.cmd_score_hits, "hit F1 of a played MIDI file against a reference")

@@ -31,7 +31,7 @@ def cmd_songs(args: argparse.Namespace) -> int:
     return 0
 
 
-def _song_summary(source: str, mapping: str | None, with_hits: bool) -> dict:
+def _song_summary(source: str, mapping: str | None, with_hits: bool, repeat: int = 1) -> dict:
     from dexdrummer.kit import DROPPED_CATEGORIES
     from dexdrummer.music.library import is_midi_path, resolve_song
     from dexdrummer.music.midi import read_midi
@@ -45,6 +45,12 @@ def _song_summary(source: str, mapping: str | None, with_hits: bool) -> dict:
         score = read.score
         info = {"name": score.name, "source": source, "end_s": read.end_s, "tempo_bpm": read.tempo_bpm,
                 "dropped": read.dropped, "format": read.format, "ticks_per_beat": read.ticks_per_beat}
+    # The bar repeat rounds to, and (with --repeat) the repeated song's length and hits.
+    info.update(beats_per_bar=score.beats_per_bar, bar_s=score.bar_s, repeat=repeat,
+                repeat_period_s=score.repeat_period_s)
+    score = score.repeat(repeat)
+    info["end_s"] = score.end_s
+    info["dropped"] = {c: n * repeat for c, n in info["dropped"].items()}  # each pass drops the same notes
     info.update(first_hit_s=score.first_hit_s, n_hits=len(score), hits_per_piece=score.hits_per_piece())
     if with_hits:
         info["hits"] = [[h.time_s, h.piece, h.velocity] for h in score.hits]
@@ -52,11 +58,14 @@ def _song_summary(source: str, mapping: str | None, with_hits: bool) -> dict:
 
 
 def cmd_song_info(args: argparse.Namespace) -> int:
-    info = _song_summary(args.song, args.mapping, args.hits)
+    info = _song_summary(args.song, args.mapping, args.hits, getattr(args, "repeat", 1))
     if args.json:
         print(json.dumps(info))
         return 0
-    print(f"{info['name']}: {info['n_hits']} hits, {info['end_s']:.3f} s, {info['tempo_bpm']:.1f} BPM at the start")
+    times = f" x{info['repeat']}" if info["repeat"] > 1 else ""
+    print(f"{info['name']}{times}: {info['n_hits']} hits, {info['end_s']:.3f} s, {info['tempo_bpm']:.1f} BPM at the start")
+    print(f"  bar:       {info['beats_per_bar']:g} beats, {info['bar_s']:.3f} s; a repeat every "
+          f"{info['repeat_period_s']:.3f} s ({round(info['repeat_period_s'] / info['bar_s'])} bars)")
     print("  per piece: " + ", ".join(f"{p} {n}" for p, n in info["hits_per_piece"].items()))
     print("  dropped:   " + ", ".join(f"{c} {n}" for c, n in info["dropped"].items()))
     for t, piece, vel in info.get("hits", []):

@@ -35,6 +35,7 @@ class TaskConfig:
     kit: str = "full"
     song: str = "rock_easy"
     tempo_factor: float = 3.0
+    repeat: int = 1  # the song played this many times over (Score.repeat), before the segment is cut
     segment_start_s: float = 0.0
     segment_duration_s: float | None = None
     mapping: str = "default"
@@ -78,6 +79,8 @@ class TaskConfig:
             problems.append(f"lookahead must be >= 1, not {self.lookahead}")
         if not self.tempo_factor > 0:
             problems.append(f"tempo_factor must be positive, not {self.tempo_factor}")
+        if isinstance(self.repeat, bool) or not isinstance(self.repeat, int) or self.repeat < 1:
+            problems.append(f"repeat must be a positive whole number of passes, not {self.repeat!r}")
         if self.physics_timestep <= 0 or self.control_timestep < self.physics_timestep:
             problems.append("control_timestep must be at least physics_timestep, both positive")
         else:

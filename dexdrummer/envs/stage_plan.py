@@ -26,9 +26,11 @@ log = logging.getLogger(__name__)
 
 
 def build_score(cfg: TaskConfig, piece_names: tuple[str, ...]) -> tuple[Score, dict[str, int]]:
-    """The target score of an episode: the song slowed, cut, mapped, merged, after a lead-in."""
+    """The target score of an episode: the song repeated, slowed, cut, mapped, merged, after a lead-in.
+    A repeated song plays whole unless a segment of it is asked for (the segment is cut from the
+    repeated song, so ``segment.start_s`` can start in a later pass)."""
     mapping = get_mapping(cfg.mapping)
-    score = resolve_song(cfg.song, mapping).stretch(cfg.tempo_factor)
+    score = resolve_song(cfg.song, mapping).repeat(cfg.repeat).stretch(cfg.tempo_factor)
     if not len(score):
         # A file of kick drums (or of notes the mapping does not know) would otherwise play
         # nothing and score F1 1.0 against its empty score.

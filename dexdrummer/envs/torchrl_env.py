@@ -145,8 +145,9 @@ def task_config_from(cfg) -> TaskConfig:
                           "config is composed)")
     task = OmegaConf.to_container(cfg.task, resolve=True)
     # (the task's key, the root shortcut a user types for it)
-    shortcuts = {"song": "song", "tempo_factor": "tempo_scale", "mapping": "mapping", "n_hands": "hands",
-                 "grasp_mode": "grasp", "segment_start_s": "segment.start_s", "segment_duration_s": "segment.duration_s"}
+    shortcuts = {"song": "song", "tempo_factor": "tempo_scale", "repeat": "repeat", "mapping": "mapping",
+                 "n_hands": "hands", "grasp_mode": "grasp", "segment_start_s": "segment.start_s",
+                 "segment_duration_s": "segment.duration_s"}
     hints = typing.get_type_hints(TaskConfig)
     for key, short in shortcuts.items():
         value = OmegaConf.select(cfg, short)

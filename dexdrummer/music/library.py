@@ -60,7 +60,7 @@ class SongSpec:
             start += bar_s
             i += 1
         hits = [h for h in hits if h.time_s < length - 1e-9]
-        return Score(tuple(hits), self.name, self.tempo_bpm, length)
+        return Score(tuple(hits), self.name, self.tempo_bpm, length, self.beats_per_bar)
 
     def performance(self, tempo_factor: float | None = None) -> Score:
         """The song slowed by ``tempo_factor`` (default: the song's own)."""

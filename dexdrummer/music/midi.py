@@ -127,6 +127,7 @@ def read_midi(path: str | Path, mapping: NoteMapping | str | None = None) -> Mid
     on_notes: list[int] = []
     on_vels: list[int] = []
     last_off = -1
+    meter: tuple[int, float] | None = None  # the first time signature (at its earliest tick): the bar of ``repeat``
     for track in mid.tracks:
         tick = 0
         for msg in track:
@@ -137,6 +138,8 @@ def read_midi(path: str | Path, mapping: NoteMapping | str | None = None) -> Mid
                     raise MidiError(path, f"a tempo of 0 microseconds per beat at tick {tick} (track "
                                           f"{mid.tracks.index(track)}): not a playable tempo")
                 tempo_changes.append((tick, msg.tempo))
+            elif kind == "time_signature" and (meter is None or tick < meter[0]) and msg.numerator > 0:
+                meter = (tick, msg.numerator * 4 / msg.denominator)  # in quarter notes, the tempo's beats
             elif kind == "note_on" and msg.channel == DRUM_CHANNEL:
                 if msg.velocity > 0:
                     on_ticks.append(tick)
@@ -162,7 +165,7 @@ def read_midi(path: str | Path, mapping: NoteMapping | str | None = None) -> Mid
         else:
             hits.append(Hit(t, piece, vel))
     bpm = tempo_map.initial_bpm
-    score = Score(tuple(hits), path.stem, bpm, end_s)
+    score = Score(tuple(hits), path.stem, bpm, end_s, meter[1] if meter is not None else 4.0)
     return MidiRead(score, end_s, bpm, {c: dropped.get(c, 0) for c in DROPPED_CATEGORIES},
                     mid.ticks_per_beat, mid.type)
 
@@ -175,6 +178,15 @@ def load_midi(path: str | Path, mapping: NoteMapping | str | None = None) -> Sco
 def seconds_to_ticks(times_s: np.ndarray, tempo_us: int, ticks_per_beat: int) -> np.ndarray:
     """Ticks at a constant tempo, rounded to the nearest tick."""
     return np.rint(np.asarray(times_s, dtype=np.float64) * 1e6 * ticks_per_beat / tempo_us).astype(np.int64)
+
+
+def time_signature(beats_per_bar: float) -> tuple[int, int]:
+    """A bar of ``beats_per_bar`` quarter notes as a time signature: 3.0 is 3/4, 3.5 is 7/8."""
+    for denominator in (4, 8, 16, 32):
+        numerator = beats_per_bar * denominator / 4
+        if abs(numerator - round(numerator)) < 1e-9 and 1 <= round(numerator) <= 255:
+            return int(round(numerator)), denominator
+    raise ScoreError(f"a bar of {beats_per_bar:g} beats has no time signature (a whole number of 32nd notes)")
 
 
 def score_to_midi(score: Score, mapping: NoteMapping | str | None = None,
@@ -212,6 +224,9 @@ def score_to_midi(score: Score, mapping: NoteMapping | str | None = None,
     track = mido.MidiTrack()
     track.append(mido.MetaMessage("track_name", name=score.name or "drums", time=0))
     track.append(mido.MetaMessage("set_tempo", tempo=tempo_us, time=0))
+    meter = time_signature(score.beats_per_bar)
+    if meter != (4, 4):  # 4/4 is the SMF default: files of 4/4 scores stay as they were written before
+        track.append(mido.MetaMessage("time_signature", numerator=meter[0], denominator=meter[1], time=0))
     now = 0
     for tick, _, msg in events:
         track.append(msg.copy(time=tick - now))

@@ -1,7 +1,7 @@
 """Drum scores as frozen dataclasses, with transforms that return new scores.
 
 Times are seconds of performance. A ``Score`` is immutable: ``stretch``,
-``segment``, ``remap``, ``quantise`` and ``merge_flams`` each return a new one,
+``segment``, ``repeat``, ``remap``, ``quantise`` and ``merge_flams`` each return a new one,
 so a song can be slowed, cut and remapped without touching the original.
 """
 
@@ -16,6 +16,11 @@ import numpy as np
 
 from dexdrummer.errors import DexDrummerError
 from dexdrummer.kit import PIECE_INDEX, PIECES
+
+
+# A length this close to a whole number of bars is that number: a file that ends on a bar line
+# (to float rounding of its ticks) does not get an empty bar added when it repeats.
+BAR_ROUNDING = 1e-6
 
 
 class ScoreError(DexDrummerError):
@@ -49,12 +54,15 @@ class Score:
         tempo_bpm: the tempo at the start, in beats per minute of this score's time base
             (``stretch`` divides it by the factor).
         end_s: when the performance ends (at least the last hit's time).
+        beats_per_bar: the bar's length in beats of ``tempo_bpm`` (a MIDI file's time signature,
+            a built-in song's grid); what ``repeat`` rounds the song's length up to.
     """
 
     hits: tuple[Hit, ...] = ()
     name: str = ""
     tempo_bpm: float = 120.0
     end_s: float = field(default=-1.0)
+    beats_per_bar: float = 4.0
 
     def __post_init__(self) -> None:
         hits = tuple(sorted(self.hits, key=lambda h: (h.time_s, PIECE_INDEX[h.piece])))
@@ -66,6 +74,8 @@ class Score:
             raise ScoreError(f"end_s {self.end_s} precedes the last hit at {last}")
         if not self.tempo_bpm > 0:
             raise ScoreError(f"tempo {self.tempo_bpm} must be positive")
+        if not (self.beats_per_bar > 0 and math.isfinite(self.beats_per_bar)):
+            raise ScoreError(f"beats per bar {self.beats_per_bar} must be a positive number")
 
     # Views --------------------------------------------------------------------------------------
 
@@ -93,6 +103,11 @@ class Score:
     def first_hit_s(self) -> float | None:
         return self.hits[0].time_s if self.hits else None
 
+    @property
+    def bar_s(self) -> float:
+        """One bar's length in seconds, at the score's tempo."""
+        return self.beats_per_bar * 60.0 / self.tempo_bpm
+
     def hits_per_piece(self) -> dict[str, int]:
         """Counts keyed by all seven pieces, zeros included."""
         counts = Counter(h.piece for h in self.hits)
@@ -110,7 +125,7 @@ class Score:
             raise ScoreError(f"tempo factor {factor} must be a positive number")
         return Score(
             tuple(Hit(h.time_s * factor, h.piece, h.velocity) for h in self.hits),
-            self.name, self.tempo_bpm / factor, self.end_s * factor,
+            self.name, self.tempo_bpm / factor, self.end_s * factor, self.beats_per_bar,
         )
 
     def segment(self, start_s: float, duration_s: float | None = None) -> "Score":
@@ -129,7 +144,29 @@ class Score:
         to_end = stop >= self.end_s
         hits = tuple(Hit(h.time_s - start_s, h.piece, h.velocity)
                      for h in self.hits if start_s <= h.time_s and (h.time_s < stop or to_end))
-        return Score(hits, self.name, self.tempo_bpm, duration_s)
+        return Score(hits, self.name, self.tempo_bpm, duration_s, self.beats_per_bar)
+
+    def repeat(self, times: int) -> "Score":
+        """The score played ``times`` times over, each time whole bars after the last.
+
+        The repeat period is the score's length (``end_s``) rounded up to a whole bar at its tempo
+        and time signature, so a song that ends mid-bar keeps the bar's rest and the joins keep the
+        groove; every hit keeps its piece and velocity. The result ends where the last pass ends.
+        ``times=1`` is the score itself. (A MIDI file whose tempo changes has its bars measured at
+        its first tempo.)"""
+        if isinstance(times, bool) or not isinstance(times, (int, np.integer)) or times < 1:
+            raise ScoreError(f"repeat must be a positive whole number of times, not {times!r}")
+        if times == 1:
+            return self
+        period = self.repeat_period_s
+        hits = tuple(Hit(h.time_s + k * period, h.piece, h.velocity) for k in range(int(times)) for h in self.hits)
+        return Score(hits, self.name, self.tempo_bpm, (times - 1) * period + self.end_s, self.beats_per_bar)
+
+    @property
+    def repeat_period_s(self) -> float:
+        """Where ``repeat`` starts each pass: ``end_s`` rounded up to a whole bar (at least one)."""
+        bars = max(math.ceil(self.end_s / self.bar_s - BAR_ROUNDING), 1)
+        return bars * self.bar_s
 
     def remap(self, mapping: Mapping[str, str]) -> "Score":
         """Replaces each piece by ``mapping[piece]`` (pieces not in it are kept)."""
@@ -141,7 +178,8 @@ class Score:
         if not step_s > 0:
             raise ScoreError(f"quantisation step {step_s} must be positive")
         hits = tuple(Hit(round(h.time_s / step_s) * step_s, h.piece, h.velocity) for h in self.hits)
-        return Score(hits, self.name, self.tempo_bpm, max(self.end_s, hits[-1].time_s if hits else 0.0))
+        return Score(hits, self.name, self.tempo_bpm, max(self.end_s, hits[-1].time_s if hits else 0.0),
+                     self.beats_per_bar)
 
     def merge_flams(self, window_s: float = 0.03) -> "Score":
         """Merges hits on the same piece closer than ``window_s`` to the previous kept one.

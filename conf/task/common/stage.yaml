@@ -5,6 +5,7 @@ n_hands: ???               # 1 or 2
 kit: ???                   # conf/kit/
 song: ???
 tempo_factor: ???          # the song slowed this many times
+repeat: 1                  # the song this many times over, each pass whole bars after the last
 segment_start_s: 0.0
 segment_duration_s: null   # null: the whole song after the tempo factor
 mapping: ???               # conf/mappings/
