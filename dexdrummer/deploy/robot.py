@@ -234,7 +234,7 @@ class SimTwinRobot:
         self.holding = False
         self.finished = False  # the world's episode (the song and its tail) is over
         self.steps = 0
-        self.record = {"tip_error": [], "energy": [], "held": [], "arm_speed_ratio": []}
+        self.record = {"tip_error": [], "energy": [], "held": [], "drift": [], "arm_speed_ratio": []}
         self._camera_name = deploy_cfg["camera"]["name"]
         self._width, self._height = int(deploy_cfg["width"]), int(deploy_cfg["height"])
         self.camera = camera_model_from_mujoco(physics, self._camera_name, self._width, self._height)
@@ -300,6 +300,7 @@ class SimTwinRobot:
         r["tip_error"].append(np.linalg.norm(info["stick_tip_pos"] - info["stick_tip_ref"], axis=-1))
         r["energy"].append(float(np.linalg.norm(info["arm_qfrc"]) + np.linalg.norm(info["arm_qvel"])))
         r["held"].append(np.asarray(info["stick_grasped"]).copy())
+        r["drift"].append(np.asarray(info["fulcrum_drift"], dtype=np.float32))
         r["arm_speed_ratio"].append(float(np.max(info["arm_speed_ratio"])))
 
     def _ctrl_targets(self):
@@ -354,8 +355,10 @@ class SimTwinRobot:
     def performance_record(self) -> dict:
         """What ``dexdrummer.performance.performance_metrics`` scores, as ``perform`` records it."""
         r = self.record
+        from dexdrummer.performance.record import drift_array
+
         return {"tip_error": np.array(r["tip_error"]), "energy": np.array(r["energy"]), "held": np.array(r["held"]),
-                "arm_speed_ratio": np.array(r["arm_speed_ratio"]), "reward_terms": {}, "video": None}
+                "drift": drift_array(r["drift"], self.n_hands), "arm_speed_ratio": np.array(r["arm_speed_ratio"]), "reward_terms": {}, "video": None}
 
     @property
     def dropped(self) -> bool:

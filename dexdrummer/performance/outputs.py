@@ -1,5 +1,5 @@
 """A performance's files in its run directory: ``metrics.json``, ``played.mid``, ``timeline.png``,
-``played.wav`` and ``video.mp4`` (with the sound of the hits), the same for every job."""
+``drift.png``, ``played.wav`` and ``video.mp4`` (with the sound of the hits), the same for every job."""
 
 from __future__ import annotations
 
@@ -66,13 +66,17 @@ def write_media(task, record: dict, media: MediaSettings, wav: Path) -> dict:
 
 
 def write_performance(out: Path, task, record: dict, metrics: dict, match, media: MediaSettings | None = None) -> None:
-    """``played.mid``, ``timeline.png``, ``played.wav``, (with a recorded video) ``video.mp4`` and
-    ``metrics.json`` in ``out``; the media's figures are added to ``metrics``."""
+    """``played.mid``, ``timeline.png``, ``drift.png`` (from a record with drift), ``played.wav``,
+    (with a recorded video) ``video.mp4`` and ``metrics.json`` in ``out``; the media's figures are
+    added to ``metrics``."""
     from dexdrummer.music.midi import save_midi
+    from dexdrummer.performance.drift_plot import drift_png
 
     played = task.played_score()
     save_midi(played, out / "played.mid")
     timeline_png(task.score, played, match, out / "timeline.png", task.score.name)
+    if record.get("drift") is not None:
+        drift_png(record["drift"], record["held"], task, out / "drift.png")
     metrics.update(write_media(task, record, media or MediaSettings(), out / "played.wav"))
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
 

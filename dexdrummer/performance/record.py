@@ -17,7 +17,8 @@ PROGRESS_LOG_FRACTION = 0.1  # long performances also log their progress at ever
 
 def perform(env, act, video=None, progress: bool = True) -> dict:
     """One episode with ``act(td, k)`` setting the action of step ``k`` (from 1); returns what
-    was recorded: tip errors, arm energy, held flags, reward terms and, with ``video`` (a
+    was recorded: tip errors, arm energy, held flags, each fulcrum's drift (m, float32: one float
+    per hand per control step, small for a long song), reward terms and, with ``video`` (a
     ``VideoRecorder``), the video's figures (``record["video"]``, a ``VideoStats``): its frames are
     rendered from the physics at the video's rate while the episode runs."""
     from tqdm import tqdm
@@ -25,7 +26,7 @@ def perform(env, act, video=None, progress: bool = True) -> dict:
     base = env.base_env if hasattr(env, "base_env") else env
     task = base.task
     td = env.reset()
-    tips, energy, held, speed, terms = [], [], [], [], {}
+    tips, energy, held, drift, speed, terms = [], [], [], [], [], {}
     # tqdm draws on a terminal; a long run also logs a line at every tenth (for logs and pipes).
     every = max(int(task.n_steps * PROGRESS_LOG_FRACTION), 1) if progress and task.n_steps * task.cfg.control_timestep \
         >= LONG_PERFORMANCE_S else 0
@@ -44,6 +45,7 @@ def perform(env, act, video=None, progress: bool = True) -> dict:
             tips.append(np.linalg.norm(info["stick_tip_pos"].numpy() - info["stick_tip_ref"].numpy(), axis=-1))
             energy.append(float(info["arm_qfrc"].norm() + info["arm_qvel"].norm()))
             held.append(info["stick_grasped"].numpy().copy())
+            drift.append(info["fulcrum_drift"].numpy().astype(np.float32))
             speed.append(float(info["arm_speed_ratio"].max()))
             if "reward_terms" in td.keys():
                 for name, value in td["reward_terms"].items():
@@ -54,7 +56,13 @@ def perform(env, act, video=None, progress: bool = True) -> dict:
         if video is not None:
             stats = video.stop()
     return {"tip_error": np.array(tips), "energy": np.array(energy), "held": np.array(held),
-            "arm_speed_ratio": np.array(speed), "reward_terms": terms, "video": stats}
+            "drift": drift_array(drift, task.n_hands), "arm_speed_ratio": np.array(speed), "reward_terms": terms,
+            "video": stats}
+
+
+def drift_array(drift: list, n_hands: int) -> np.ndarray:
+    """The recorded drifts as float32 ``(steps, n_hands)`` (no steps: ``(0, n_hands)``)."""
+    return np.asarray(drift, dtype=np.float32).reshape(-1, n_hands)
 
 
 def hold_ratio(held: np.ndarray, n_steps: int) -> float:
@@ -67,6 +75,32 @@ def hold_ratio(held: np.ndarray, n_steps: int) -> float:
     held = np.asarray(held, dtype=bool).reshape(len(held), -1)
     left = max(n_steps - len(held), 0)
     return float((held.sum() + left * held[-1].sum()) / ((len(held) + left) * held.shape[1]))
+
+
+def first_loss_s(held: np.ndarray, control_timestep: float) -> list:
+    """Per hand, the episode time (s) at the end of the first control step its stick was not held
+    (the time ``held`` was measured, on the score's clock); ``None`` for a hand that held to the end."""
+    held = np.asarray(held, dtype=bool)
+    if held.ndim != 2:
+        return []
+    lost = ~held
+    return [float((np.argmax(lost[:, h]) + 1) * control_timestep) if lost[:, h].any() else None
+            for h in range(held.shape[1])]
+
+
+def drift_metrics(record: dict, control_timestep: float) -> dict:
+    """Each hand's fulcrum drift from its settled place in the palm (mm: mean and max over the
+    steps played, and at the last one) and the time of its first stick loss (s, or ``None``)."""
+    drift = record.get("drift")
+    if drift is None:  # a record made without drift (an older caller): nothing to say
+        return {}
+    drift = np.asarray(drift, dtype=np.float64) * 1000.0
+    n = drift.shape[1] if drift.ndim == 2 else 0
+    empty = not len(drift)
+    return {"fulcrum_drift_mean_mm": [None] * n if empty else drift.mean(axis=0).tolist(),
+            "fulcrum_drift_max_mm": [None] * n if empty else drift.max(axis=0).tolist(),
+            "fulcrum_drift_end_mm": [None] * n if empty else drift[-1].tolist(),
+            "first_stick_loss_s": first_loss_s(record["held"], control_timestep)}
 
 
 def performance_metrics(task, record: dict) -> tuple[dict, object]:
@@ -86,4 +120,5 @@ def performance_metrics(task, record: dict) -> tuple[dict, object]:
         "max_arm_speed_ratio": float(record["arm_speed_ratio"].max()) if len(record["arm_speed_ratio"]) else 0.0,
         "arm_speed_over_limit": mean_over("arm_speed_ratio", 1.0),
         "reward_terms_sum": record["reward_terms"],  # each term, unweighted, summed over the performance
+        **drift_metrics(record, task.cfg.control_timestep),  # per hand, in HAND_NAMES order (right first)
     }, match
