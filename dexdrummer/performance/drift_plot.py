@@ -55,8 +55,9 @@ def drift_png(drift: np.ndarray, held: np.ndarray, task, path: Path) -> Path:
     ax.set_ylim(0.0, max(top * 1.15, 0.1))
     ax.set_xlabel("time (s)")
     ax.set_ylabel("fulcrum drift (mm)")
-    ax.set_title(f"{task.score.name}: fulcrum drift from the settled grasp, in the palm frame "
-                 f"({'; '.join(summary)}; held: within {radius_mm:g} mm and pinched)", fontsize=9)
+    # Two lines: a Groove file's name alone fills half the width.
+    ax.set_title(f"{task.score.name}: fulcrum drift from the settled grasp, in the palm frame\n"
+                 f"{'; '.join(summary)} (held: within {radius_mm:g} mm and pinched)", fontsize=9)
     ax.grid(alpha=0.3)
     ax.legend(loc="upper left", fontsize=8, framealpha=0.85)
     fig.tight_layout()

@@ -84,7 +84,8 @@ def first_loss_s(held: np.ndarray, control_timestep: float) -> list:
     if held.ndim != 2:
         return []
     lost = ~held
-    return [float((np.argmax(lost[:, h]) + 1) * control_timestep) if lost[:, h].any() else None
+    # Rounded to the microsecond: 1056 steps of 0.05 s print as 52.8, not 52.800000000000004.
+    return [round(float((np.argmax(lost[:, h]) + 1) * control_timestep), 6) if lost[:, h].any() else None
             for h in range(held.shape[1])]
 
 
