@@ -14,7 +14,7 @@ defaults:
 # Shortcuts into the task: null keeps the task's own value.
 song: null             # a built-in name (`dexdrummer songs`) or a path to a MIDI file
 tempo_scale: null      # slow the song down this many times (the paper uses 3 for songs)
-repeat: null           # play the song this many times over, whole bars apart (before the segment is cut)
+repeat: null           # play the song this many times over, whole bars apart, before the segment is cut (song.repeat=N too)
 hands: null            # 1 or 2
 segment:
   start_s: null        # performance seconds, after the tempo factor

@@ -66,6 +66,17 @@ def check_group_choices(overrides: Sequence[str]) -> None:
 LIST_KEYS = ("video.cameras",)
 
 
+# Other spellings of a root key: ``song`` is the song's name, so what repeats it sits beside it
+# (``repeat=N``), and ``song.repeat=N``, which a user may type for it, means the same.
+KEY_ALIASES = {"song.repeat": "repeat"}
+
+
+def aliased(override: str) -> str:
+    """``ALIAS=v`` as ``KEY=v`` for the ``KEY_ALIASES``; any other override as it is."""
+    key, sep, value = override.partition("=")
+    return f"{KEY_ALIASES[key]}={value}" if sep and key in KEY_ALIASES else override
+
+
 def bracket_lists(override: str) -> str:
     """``KEY=a,b`` as ``KEY=[a,b]`` for the ``LIST_KEYS``; any other override as it is."""
     key, sep, value = override.partition("=")
@@ -105,7 +116,7 @@ def compose(overrides: Sequence[str] = (), config_name: str = "config"):
     check_group_choices(overrides)
     try:
         with initialize_config_dir(str(config_dir()), version_base="1.3", job_name="dexdrummer"):
-            return hydra_compose(config_name, overrides=[bracket_lists(o) for o in overrides])
+            return hydra_compose(config_name, overrides=[bracket_lists(aliased(o)) for o in overrides])
     except (HydraException, OmegaConfBaseException) as exc:
         raise composition_error(exc, key_hint=" (`dexdrummer config` prints every key)") from None
 

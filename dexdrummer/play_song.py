@@ -3,7 +3,7 @@
 Plan (hands, stick primitives, the CasADi arm optimiser), perform open loop in the
 simulation with the hands holding their grasp, and write to a run directory what every
 performance writes (``dexdrummer.performance``): ``metrics.json``, ``played.mid``,
-``timeline.png``, ``played.wav``, ``video.mp4``, and the resolved ``config.yaml``.
+``timeline.png``, ``drift.png``, ``played.wav``, ``video.mp4``, and the resolved ``config.yaml``.
 
 (Not ``dexdrummer/play.py``: importing a submodule sets the package's attribute of its name, which
 would hide the public ``dexdrummer.play`` function.)

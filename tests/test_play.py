@@ -17,7 +17,7 @@ def test_play_writes_metrics_midi_timeline_video_and_config(tmp_path, capsys):
                  f"out={out}"]) == 0
     summary = capsys.readouterr().out
     assert "F1" in summary and str(out) in summary
-    for name in ("metrics.json", "played.mid", "timeline.png", "video.mp4", "config.yaml"):
+    for name in ("metrics.json", "played.mid", "timeline.png", "drift.png", "video.mp4", "config.yaml"):
         assert (out / name).is_file() and (out / name).stat().st_size > 0, name
     m = json.loads((out / "metrics.json").read_text())
     for key in ("precision", "recall", "f1", "per_piece", "mean_abs_timing_error_s", "stick_hold_ratio",
@@ -26,6 +26,7 @@ def test_play_writes_metrics_midi_timeline_video_and_config(tmp_path, capsys):
     # The planner plays the exercise's first four strokes exactly (deterministic; docs/planner.md's table).
     assert m["n_reference"] == m["n_played"] == m["n_matched"] == 4
     assert m["f1"] == 1.0 and m["stick_hold_ratio"] == 1.0
+    assert m["first_stick_loss_s"] == [None] and 0 < m["fulcrum_drift_max_mm"][0] < 20  # the one hand held
     assert m["arm_energy"] > 0 and m["stick_tip_trajectory_error_m"] < 0.05
     # The reward terms were logged along the way: the drum-hit term counts the matched hits.
     terms = m["reward_terms_sum"]

@@ -4,7 +4,7 @@ training's evaluations and ``deploy``.
 ``record``: one episode stepped and recorded (``perform``) and scored (``performance_metrics``);
 ``video``: frames rendered from the physics at the video's own rate, tiled and encoded while the
 episode runs; ``audio``: the played hits (and the score) rendered to sound with FluidSynth;
-``outputs``: the run directory's files (``metrics.json``, ``played.mid``, ``timeline.png``,
+``outputs``: the run directory's files (``metrics.json``, ``played.mid``, ``timeline.png``, ``drift.png``,
 ``played.wav``, ``video.mp4``).
 """
 

@@ -229,6 +229,9 @@ def test_the_closed_loop_plays_a_short_song_on_the_twin_and_scores_it(deployed):
     # planner does, latency and noise notwithstanding: both strokes, nothing else.
     assert metrics["n_reference"] == metrics["n_played"] == 2 and metrics["f1"] == 1.0
     assert metrics["latency_ms"] == 20 and metrics["noise_std"] == 0.005
+    # The twin's record has the fulcrums' drift as perform's does: per hand, and drift.png beside it.
+    assert len(metrics["fulcrum_drift_end_mm"]) == len(metrics["first_stick_loss_s"]) == 1
+    assert (deployed / "drift.png").is_file()
     assert len(read_midi(deployed / "played.mid").score) == metrics["n_played"]
     # Written through dexdrummer.performance as play's outputs are: the sound of the hits too.
     assert (deployed / "played.wav").is_file() == (shutil.which("fluidsynth") is not None)

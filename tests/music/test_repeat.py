@@ -81,7 +81,7 @@ def test_repeat_n_plays_the_song_n_times_before_the_segment_is_cut():
 
     once, _ = build_score(load_task_config(["song=rock_easy"]), PIECES)
     cfg = load_task_config(["song=rock_easy", "repeat=3"])
-    assert cfg.repeat == 3
+    assert cfg.repeat == 3 and load_task_config(["song=rock_easy", "song.repeat=3"]) == cfg  # the same key
     thrice, _ = build_score(cfg, PIECES)
     period = resolve_song("rock_easy").repeat_period_s * cfg.tempo_factor  # 3 bars of the written song, slowed
     assert len(thrice) == 3 * len(once)
