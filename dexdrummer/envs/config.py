@@ -45,6 +45,7 @@ class TaskConfig:
     kit: str = "full"
     song: str = "rock_easy"
     tempo_factor: float = 3.0
+    repeat: int = 1  # the song played this many times over (Score.repeat), before the segment is cut
     segment_start_s: float = 0.0
     segment_duration_s: float | None = None
     mapping: str = "default"
@@ -88,6 +89,8 @@ class TaskConfig:
             problems.append(f"lookahead must be >= 1, not {self.lookahead}")
         if not self.tempo_factor > 0:
             problems.append(f"tempo_factor must be positive, not {self.tempo_factor}")
+        if isinstance(self.repeat, bool) or not isinstance(self.repeat, int) or self.repeat < 1:
+            problems.append(f"repeat must be a positive whole number of passes, not {self.repeat!r}")
         if self.physics_timestep <= 0 or self.control_timestep < self.physics_timestep:
             problems.append("control_timestep must be at least physics_timestep, both positive")
         else:
@@ -160,8 +163,9 @@ def task_config_from(cfg) -> TaskConfig:
                           "config is composed)")
     task = OmegaConf.to_container(cfg.task, resolve=True)
     # (the task's key, the root shortcut a user types for it)
-    shortcuts = {"song": "song", "tempo_factor": "tempo_scale", "mapping": "mapping", "n_hands": "hands",
-                 "grasp_mode": "grasp", "segment_start_s": "segment.start_s", "segment_duration_s": "segment.duration_s"}
+    shortcuts = {"song": "song", "tempo_factor": "tempo_scale", "repeat": "repeat", "mapping": "mapping",
+                 "n_hands": "hands", "grasp_mode": "grasp", "segment_start_s": "segment.start_s",
+                 "segment_duration_s": "segment.duration_s"}
     hints = typing.get_type_hints(TaskConfig)
     for key, short in shortcuts.items():
         value = OmegaConf.select(cfg, short)
