@@ -78,37 +78,49 @@ def make_env(overrides: Overrides = (), *, seed: int = 0, transforms: bool = Tru
 def play(overrides: Overrides = ()) -> dict:
     """``dexdrummer play``: the planner performs a song; returns the metrics (``metrics.json``'s,
     with ``out``, the run directory). ``policy=FILE_OR_RUN`` puts a trained policy on top, as
-    ``evaluate`` does."""
+    ``evaluate`` does (``strict=true``: refused when it was trained on another plan)."""
     from dexdrummer.play_song import play as play_config
 
-    own, rest = split_own(override_list(overrides), ("policy",))
+    own, rest = split_own(override_list(overrides), ("policy", "strict"))
     if own.get("policy"):
         # A trained policy on top of the planner: what ``eval`` plays, with play's command line
         # (``out=``, the media keys, ``song=`` and the rest; ``progress`` is play's own).
-        return evaluate_checkpoint(own["policy"], [o for o in rest if not o.startswith("progress=")])
+        strict = [f"strict={own['strict']}"] if "strict" in own else []
+        return evaluate_checkpoint(own["policy"], [o for o in rest if not o.startswith("progress=")] + strict)
+    if "strict" in own and strict_flag(own["strict"]):
+        raise ConfigError("strict checks a trained policy's fingerprint: it needs policy=FILE_OR_RUN")
     return play_config(compose(rest))
 
 
 def evaluate(overrides: Overrides = ()) -> dict:
     """``dexdrummer eval``: a trained policy (``checkpoint=RUN_DIR``, a checkpoint or a policy file)
-    performs its song, or ``song=``; returns the metrics, with ``out``."""
+    performs its song, or ``song=``; returns the metrics, with ``out`` (``strict=true``: refused
+    when it was trained on another plan, ``agents.fingerprint``)."""
     own, rest = split_own(override_list(overrides), ("checkpoint",))
     return evaluate_checkpoint(own.get("checkpoint"), rest)
 
 
 def evaluate_checkpoint(checkpoint: str | None, overrides: Sequence[str]) -> dict:
     """The checkpoint's policy on its run's config, ``overrides`` on top: ``out=`` and the media
-    keys are this evaluation's, anything else changes the run's config (``song=``, ``segment.*``)."""
+    keys are this evaluation's, anything else changes the run's config (``song=``, ``segment.*``);
+    ``strict=true`` refuses a policy trained on another plan (``agents.fingerprint``)."""
     from omegaconf import OmegaConf
 
     from dexdrummer.agents.evaluate import run_eval
 
-    own, rest = split_own(overrides, ("out",))
+    own, rest = split_own(overrides, ("out", "strict"))
     media = [o for o in rest if o.split("=", 1)[0].lstrip("+").split(".", 1)[0] in MEDIA_KEYS]
     composed = compose(media)
     cfg = OmegaConf.create({"checkpoint": checkpoint, "out": own.get("out"), "video": composed.video,
-                            "audio": composed.audio})
+                            "audio": composed.audio, "strict": strict_flag(own.get("strict", "false"))})
     return run_eval(cfg, dotlist([o for o in rest if o not in media]))
+
+
+def strict_flag(value: str) -> bool:
+    """``strict=``'s value: true or false."""
+    if value.lower() not in ("true", "false"):
+        raise ConfigError(f"strict= is true or false, not {value!r}")
+    return value.lower() == "true"
 
 
 def train(overrides: Overrides = ()) -> dict:

@@ -45,6 +45,9 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
 
 
+STRICT_HELP = "refuse a policy trained on another plan (its fingerprint differs from today's) instead of warning"
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="dexdrummer", description="Simulated robots that learn to drum.")
     parser.add_argument("-v", "--verbose", action="store_true", help="debug logging")
@@ -86,6 +89,7 @@ def build_parser() -> argparse.ArgumentParser:
                                "[video.fps=60] [audio.reference=true] [out=DIR] [task=...]; policy=FILE_OR_RUN: "
                                "with a trained policy on top of the planner, as eval plays it)")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
+    p.add_argument("--strict", action="store_true", help=STRICT_HELP)
 
     p = add("train", jobs.cmd_train, "train a policy with PPO ([preset=smoke|cpu|paper] [task=...] [song=...] "
                                  "[control=residual|scratch] [grasp=reactive|fixed] [drive=finger|arm] "
@@ -96,6 +100,7 @@ def build_parser() -> argparse.ArgumentParser:
                                "a .pt checkpoint or policy file [song=...] [video.KEY=VALUE] [audio.KEY=VALUE] "
                                "[out=DIR])")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
+    p.add_argument("--strict", action="store_true", help=STRICT_HELP)
 
     p = add("deploy", jobs.cmd_deploy, "run a trained policy at 20 Hz on a robot and score it (checkpoint=PATH "
                                    "[song=...] [robot=sim_twin] [mode=closed|open] [latency_ms=20] [noise_std=...] "

@@ -4,7 +4,9 @@ A run's ``checkpoints/`` holds ``step_N.pt`` and ``last.pt`` (the latest) on the
 schedule and ``best.pt``, the state at its best evaluation (``evaluations.score``: the
 deterministic F1, ties broken by the hold ratio), with that evaluation's figures under
 ``"evaluation"``. A policy file (``save_policy``) is a checkpoint without the value network and
-the optimiser: enough to evaluate, not to resume.
+the optimiser: enough to evaluate, not to resume. Every one of them carries the run's
+``"fingerprint"`` (``agents.fingerprint``: the planner config, plan, task and song it was trained
+on), which ``eval`` compares with today's.
 """
 
 from __future__ import annotations
@@ -25,8 +27,9 @@ class CheckpointError(DexDrummerError):
     """A missing or unreadable checkpoint."""
 
 
-def checkpoint_state(frames: int, actor, critic, optim, env, cfg) -> dict:
-    """What a checkpoint holds: the networks, the optimiser, the normaliser, the curriculum, the config."""
+def checkpoint_state(frames: int, actor, critic, optim, env, cfg, fingerprint: dict | None = None) -> dict:
+    """What a checkpoint holds: the networks, the optimiser, the normaliser, the curriculum, the config
+    and the run's ``fingerprint`` (``agents.fingerprint``)."""
     from omegaconf import OmegaConf
 
     from dexdrummer.agents.setup import vecnorm_of
@@ -35,6 +38,8 @@ def checkpoint_state(frames: int, actor, critic, optim, env, cfg) -> dict:
     state = {"frames": frames, "actor": actor.state_dict(), "critic": critic.state_dict(),
              "optim": optim.state_dict(), "vecnorm": vecnorm_of(env).state_dict(),
              "config": OmegaConf.to_container(cfg, resolve=True)}
+    if fingerprint is not None:
+        state["fingerprint"] = fingerprint
     for t in env.transform:
         if isinstance(t, ContactCurriculum):
             state["curriculum"] = t.state_dict()
@@ -48,9 +53,9 @@ def _save_atomic(state: dict, path: Path) -> None:
     tmp.replace(path)
 
 
-def save_checkpoint(out: Path, frames: int, actor, critic, optim, env, cfg) -> Path:
+def save_checkpoint(out: Path, frames: int, actor, critic, optim, env, cfg, fingerprint: dict | None = None) -> Path:
     """``checkpoints/step_N.pt`` and a copy as ``checkpoints/last.pt``."""
-    state = checkpoint_state(frames, actor, critic, optim, env, cfg)
+    state = checkpoint_state(frames, actor, critic, optim, env, cfg, fingerprint)
     folder = out / "checkpoints"
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"step_{frames}.pt"
@@ -101,15 +106,16 @@ def load_checkpoint(path: str | Path, prefer: str = "last", keys=POLICY_KEYS) ->
 
 
 def save_policy(state: dict, path: str | Path, source: str | None = None) -> Path:
-    """A policy file: ``state``'s policy, normaliser, config, frames and evaluation, without the
-    value network and the optimiser (a fifth of a 3 x 512 checkpoint's size)."""
+    """A policy file: ``state``'s policy, normaliser, config, frames, evaluation and fingerprint,
+    without the value network and the optimiser (a fifth of a 3 x 512 checkpoint's size)."""
     path = Path(path)
     if path.is_dir():
         raise CheckpointError(f"{path} is a directory: out= names the policy file to write (e.g. policies/NAME.pt)")
     policy = {k: state[k] for k in POLICY_KEYS}
     policy["kind"] = "policy"
-    if "evaluation" in state:
-        policy["evaluation"] = state["evaluation"]
+    for key in ("evaluation", "fingerprint"):
+        if key in state:
+            policy[key] = state[key]
     if source is not None:
         policy["source"] = source
     try:

@@ -68,25 +68,15 @@ def checked_run_overrides(run_cfg, overrides_cfg):
     return overrides_cfg
 
 
-def run_eval(cfg, overrides_cfg=None) -> dict:
-    """``dexdrummer eval``: the checkpoint's policy on its task (or the overridden song). A run
-    directory gives its ``checkpoints/best.pt`` (``last.pt`` if it has none); a file is played as it
-    is: a checkpoint (``RUN/checkpoints/last.pt``) or a policy file (``export-policy format=checkpoint``)."""
+def policy_on_stage(state: dict, overrides_cfg=None):
+    """A checkpoint's policy on its run's deterministic evaluation stage (``overrides_cfg`` on top of
+    the run's config): (the run's config, the env, the actor with its weights and normaliser loaded)."""
     from omegaconf import OmegaConf
 
-    from dexdrummer.agents.checkpoint import checkpoint_file, load_checkpoint
     from dexdrummer.agents.setup import (agent_config, make_eval_env, make_policy, planner_for, reward_config,
                                          task_configs, vecnorm_of)
     from dexdrummer.config import ConfigError
-    from dexdrummer.performance import media_settings, run_dir, write_performance
 
-    if not cfg.get("checkpoint"):
-        raise ConfigError("eval needs checkpoint=PATH (a run directory, a checkpoint or a policy file)")
-    media = media_settings(cfg)
-    # A run directory: its best evaluation's policy (checkpoints/best.pt), as the run reports it.
-    path = checkpoint_file(cfg.checkpoint, prefer="best")
-    state = load_checkpoint(path)
-    t0 = time.perf_counter()
     # The run's own config, with what this command line changes on top (song, segment, ...).
     run_cfg = OmegaConf.create(state["config"])
     overrides_cfg = checked_run_overrides(run_cfg, overrides_cfg or OmegaConf.create({}))
@@ -99,14 +89,47 @@ def run_eval(cfg, overrides_cfg=None) -> dict:
     try:
         actor.load_state_dict(state["actor"])
     except RuntimeError as exc:
+        env.close()
         raise ConfigError(f"the checkpoint's policy does not fit this task ({str(exc).splitlines()[0]})") from None
     vecnorm_of(env).load_state_dict(state["vecnorm"])
+    return run_cfg, env, actor
+
+
+def run_eval(cfg, overrides_cfg=None) -> dict:
+    """``dexdrummer eval``: the checkpoint's policy on its task (or the overridden song). A run
+    directory gives its ``checkpoints/best.pt`` (``last.pt`` if it has none); a file is played as it
+    is: a checkpoint (``RUN/checkpoints/last.pt``) or a policy file (``export-policy format=checkpoint``).
+    A policy whose fingerprint (``agents.fingerprint``) is not today's for the run's config is played
+    with one warning, or refused with ``cfg.strict``."""
+    from omegaconf import OmegaConf
+
+    from dexdrummer.agents.checkpoint import checkpoint_file, load_checkpoint
+    from dexdrummer.agents.fingerprint import FingerprintMismatch, fingerprint
+    from dexdrummer.agents.fingerprint import check as check_fingerprint
+    from dexdrummer.config import ConfigError
+    from dexdrummer.performance import media_settings, run_dir, write_performance
+
+    if not cfg.get("checkpoint"):
+        raise ConfigError("eval needs checkpoint=PATH (a run directory, a checkpoint or a policy file)")
+    media = media_settings(cfg)
+    # A run directory: its best evaluation's policy (checkpoints/best.pt), as the run reports it.
+    path = checkpoint_file(cfg.checkpoint, prefer="best")
+    state = load_checkpoint(path)
+    t0 = time.perf_counter()
+    run_cfg, env, actor = policy_on_stage(state, overrides_cfg)
+    # The plan the policy corrects must be the one it was trained on: one warning, or refused with strict.
+    try:
+        diff = check_fingerprint(state, fingerprint(run_cfg, env), str(cfg.checkpoint),
+                                 strict=bool(cfg.get("strict")))
+    except FingerprintMismatch:
+        env.close()
+        raise
     if media.video.enabled:
         media.video.check(env.base_env.task, env.base_env.physics)  # a bad camera fails before anything is written
     out = run_dir(cfg.get("out"), "eval")
     (out / "config.yaml").write_text(OmegaConf.to_yaml(run_cfg, resolve=True))
     metrics, record, match = episode(env, actor, video=media.recorder(Path(out) / "video.mp4"))
-    metrics.update({"checkpoint": str(path), "frames": int(state["frames"]),
+    metrics.update({"checkpoint": str(path), "frames": int(state["frames"]), "fingerprint_differs": sorted(diff),
                     "wall_s": time.perf_counter() - t0})
     write_performance(Path(out), env.base_env.task, record, metrics, match, media)
     env.close()

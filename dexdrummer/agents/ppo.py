@@ -23,6 +23,7 @@ from dexdrummer.agents.checkpoint import (TRAINING_KEYS, checkpoint_state, load_
                                           save_checkpoint)
 from dexdrummer.agents.evaluations import (Evaluator, eval_scalars, make_randomised_eval_env, read_evaluations,
                                            score)
+from dexdrummer.agents.fingerprint import fingerprint as plan_fingerprint
 from dexdrummer.agents.models import make_critic
 from dexdrummer.agents.runs import StopOnSignal, TrainingInterrupted, run_of, truncate_to
 from dexdrummer.agents.setup import (agent_config, make_eval_env, make_policy, make_training_env, planner_for,
@@ -311,6 +312,8 @@ def train(cfg, out: Path) -> dict:
     evaluator = Evaluator(make_eval_env(eval_task, reward, agent, planner, seed),
                           make_randomised_eval_env(cfg, eval_task, reward, agent, planner, seed)
                           if agent.eval_episodes else None, agent)
+    # What the run trains on (its deterministic evaluation stage's plan), in every checkpoint it writes.
+    fingerprint = plan_fingerprint(cfg, evaluator.env)
     obs_dim = env.observation_spec["observation"].shape[-1]
     act_dim = env.action_spec.shape[-1]
     actor = make_policy(agent, train_task, obs_dim, act_dim)
@@ -345,14 +348,14 @@ def train(cfg, out: Path) -> dict:
                            OmegaConf.to_container(cfg.wandb, resolve=True) if cfg.get("wandb") else None)
     bar = tqdm(total=total, initial=frames, unit="frame", desc="training", disable=not cfg.get("progress", True))
     run = _Run(collector, learner, env, evaluator, actor, critic, cfg, agent, out, loggers, bar, total, frames,
-               best=_best_so_far(out), media=media)
+               best=_best_so_far(out), media=media, fingerprint=fingerprint)
     stop = StopOnSignal()
     try:
         with stop.installed():
             run.loop(stop, frames)
     except StopOnSignal.Stop:
         # The last complete batch's state: the policy, value and optimiser after its update.
-        save_checkpoint(out, run.frames, actor, critic, optim, env, cfg)
+        save_checkpoint(out, run.frames, actor, critic, optim, env, cfg, fingerprint)
     finally:
         bar.close()
         collector.shutdown()
@@ -384,6 +387,7 @@ class _Run:
     last_eval: dict = field(default_factory=dict)
     best: dict | None = None  # the evaluation of checkpoints/best.pt: frames, f1, stick_hold_ratio, planner_only_f1
     media: Any = None  # the last evaluation's video and sound (MediaSettings)
+    fingerprint: dict | None = None  # what the run trains on (agents/fingerprint.py), in every checkpoint
 
     def loop(self, stop: StopOnSignal, frames: int) -> None:
         agent, out, loggers = self.agent, self.out, self.loggers
@@ -426,10 +430,11 @@ class _Run:
                         self.best = {"frames": frames, **{k: self.last_eval[k] for k in
                                                           ("f1", "stick_hold_ratio", "planner_only_f1")}}
                         save_best(out, checkpoint_state(frames, self.actor, self.critic, self.learner.optim,
-                                                        self.env, self.cfg), self.best)
+                                                        self.env, self.cfg, self.fingerprint), self.best)
                     next_eval += agent.eval_every_frames
                 if frames >= next_ckpt or frames >= self.total or out_of_time:
-                    save_checkpoint(out, frames, self.actor, self.critic, self.learner.optim, self.env, self.cfg)
+                    save_checkpoint(out, frames, self.actor, self.critic, self.learner.optim, self.env, self.cfg,
+                                    self.fingerprint)
                     next_ckpt += agent.checkpoint_every_frames
                 self.frames = frames
                 self.bar.update(n)

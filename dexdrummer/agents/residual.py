@@ -48,6 +48,9 @@ class ResidualAction(Transform):
         if control not in CONTROLS:
             raise ValueError(f"control must be one of {', '.join(CONTROLS)}, not {control!r}")
         self.control = control
+        # Each stage's plan (arm, finger targets) in radians, which residual_for sets: what a policy's
+        # fingerprint hashes (agents/fingerprint.py).
+        self.plan_arrays: list = []
         # One stage or a batch of them: the buffers always carry a leading stage axis.
         self.stages = nominal.shape[0] if nominal.ndim == 4 else None
         if self.stages is None:
@@ -140,20 +143,26 @@ def residual_for(env, control: str = "residual", arm_scale: float = 0.1, scratch
     base = env.base_env if hasattr(env, "base_env") else env
     stages = getattr(base, "stages", None)  # a StageBatch: one plan per stage, stacked
     if stages is None:
-        return ResidualAction(*_residual_arrays(base, control, planner), control, arm_scale, scratch_arm_scale,
-                              hand_scale)
+        *arrays, plan = _residual_arrays(base, control, planner)
+        residual = ResidualAction(*arrays, control, arm_scale, scratch_arm_scale, hand_scale)
+        residual.plan_arrays = [plan]
+        return residual
     parts = [_residual_arrays(s, control, planner) for s in stages]
     for p in parts[1:]:  # the servo ranges are the model's: the same in every stage
-        if not all(np.array_equal(a, b) for a, b in zip(p[3:], parts[0][3:]) if a is not None):
+        if not all(np.array_equal(a, b) for a, b in zip(p[3:5], parts[0][3:5]) if a is not None):
             raise RuntimeError("the stages of a batch have different servo ranges")
     nominal, start = np.stack([p[0] for p in parts]), np.stack([p[1] for p in parts])
     hand = None if parts[0][2] is None else np.stack([p[2] for p in parts])
-    return ResidualAction(nominal, start, hand, parts[0][3], parts[0][4], control, arm_scale, scratch_arm_scale,
-                          hand_scale)
+    residual = ResidualAction(nominal, start, hand, parts[0][3], parts[0][4], control, arm_scale, scratch_arm_scale,
+                              hand_scale)
+    residual.plan_arrays = [p[5] for p in parts]
+    return residual
 
 
 def _residual_arrays(stage, control: str, planner):
-    """A stage's (nominal, start, hand targets or None, arm range, hand range or None)."""
+    """A stage's (nominal, start, hand targets or None, arm range, hand range or None, plan): ``plan``
+    the (arm, finger targets) in radians that the residual corrects, the fixed grasp's held fingers
+    included (what a policy's fingerprint hashes, ``agents.fingerprint``)."""
     from dexdrummer.envs.nominal import nominal_for
 
     task, physics = stage.task, stage.physics
@@ -167,4 +176,5 @@ def _residual_arrays(stage, control: str, planner):
     else:
         nominal = nominal_for(task, physics, planner)
         arm, hand = nominal.arm, nominal.hand
-    return (arm, start, hand if reactive else None, task.arm_range, task.hand_range if reactive else None)
+    return (arm, start, hand if reactive else None, task.arm_range, task.hand_range if reactive else None,
+            (arm, hand))

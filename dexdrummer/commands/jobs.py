@@ -21,8 +21,13 @@ def cmd_config(args: argparse.Namespace) -> int:
     return 0
 
 
+def _strict(args: argparse.Namespace) -> list[str]:
+    """``--strict`` (eval, play): refuse a policy trained on another plan (agents/fingerprint.py)."""
+    return ["strict=true"] if getattr(args, "strict", False) else []
+
+
 def cmd_play(args: argparse.Namespace) -> int:
-    m = api.play(args.overrides)
+    m = api.play(args.overrides + _strict(args))
     if split_own(args.overrides, ("policy",))[0].get("policy"):  # a trained policy played: eval's line
         _report_eval(m)
         return 0
@@ -52,7 +57,7 @@ def cmd_train(args: argparse.Namespace) -> int:
 
 
 def cmd_eval(args: argparse.Namespace) -> int:
-    _report_eval(api.evaluate(args.overrides))
+    _report_eval(api.evaluate(args.overrides + _strict(args)))
     return 0
 
 
