@@ -51,6 +51,9 @@ def test_a_checkpoint_reloads_into_the_same_policy(trained):
 
     state = load_checkpoint(trained)
     assert state["frames"] == 128
+    # What the run trained on: its plan and song (agents/fingerprint.py), in every checkpoint.
+    assert state["fingerprint"]["song"] == load_checkpoint(trained, prefer="best")["fingerprint"]["song"]
+    assert state["fingerprint"]["song"]["name"] == "exercise_120" and len(state["fingerprint"]["plan"]["sha256"]) == 64
     groups = agent_config(OmegaConf.create(state["config"])).action_groups(n_hands=1, reactive=True, hand_joints=20)
     # The default: one network for the arm residual, one for the fingers, each ending in loc and scale.
     nets = {g: [v for k, v in state["actor"].items() if f"nets.{g}." in k and k.endswith("weight")]
@@ -82,7 +85,7 @@ def test_eval_writes_what_play_writes(trained, tmp_path):
     video = imageio.get_reader(out / "video.mp4").get_meta_data()  # two views from the physics at 60 fps
     assert video["size"] == (1280, 480) and video["fps"] == 60 and (video.get("audio_codec") == "aac") == bool(sound)
     m = json.loads((out / "metrics.json").read_text())
-    assert m["frames"] == 128 and m["song"] == "exercise_120"
+    assert m["frames"] == 128 and m["song"] == "exercise_120" and m["fingerprint_differs"] == []  # today's plan
     # The evaluation is deterministic: eval of the checkpoint scores what training's evaluation did.
     during = json.loads((trained / "eval" / "step_128.json").read_text())
     assert (m["f1"], m["n_played"], m["n_matched"]) == (during["f1"], during["n_played"], during["n_matched"])
