@@ -20,7 +20,8 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-__version__ = "0.1.0"
+from dexdrummer.version import __version__  # noqa: E402  (after MUJOCO_GL, as the docstring says)
+
 __all__ = ["load_song", "make_env", "play", "train", "evaluate", "DexDrummerError"]
 
 _API = ("load_song", "make_env", "play", "train", "evaluate")

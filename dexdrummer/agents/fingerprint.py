@@ -90,16 +90,17 @@ def code_version() -> dict:
     """``dexdrummer.__version__`` and the git commit of the checkout it runs from, if any."""
     import subprocess
 
-    import dexdrummer
+    from dexdrummer.paths import CHECKOUT
+    from dexdrummer.version import __version__
 
     commit = None
     try:
-        out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(dexdrummer.__file__).parent, capture_output=True,
+        out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=CHECKOUT, capture_output=True,
                              text=True, timeout=5)
         commit = out.stdout.strip() or None if out.returncode == 0 else None
     except (OSError, subprocess.SubprocessError):
         pass
-    return {"version": dexdrummer.__version__, "commit": commit}
+    return {"version": __version__, "commit": commit}
 
 
 def residual_of(env):
