@@ -15,7 +15,9 @@ DATA_PACKAGES = [f"{name}.{sub}" if sub else name for name, folder in SHIPPED.it
                  for sub in ["", *find_namespace_packages(where=folder)]]
 
 setup(
-    packages=find_namespace_packages(include=["dexdrummer", "dexdrummer.*"]) + DATA_PACKAGES,
+    # hydra_plugins.dexdrummer_slurm: the sweeps' SLURM launcher (hydra makes launchers only from there).
+    packages=find_namespace_packages(include=["dexdrummer", "dexdrummer.*", "hydra_plugins.dexdrummer_slurm"])
+    + DATA_PACKAGES,
     package_dir=SHIPPED,
     package_data={name: ["*.yaml"] for name in DATA_PACKAGES},
 )

@@ -29,6 +29,7 @@ from dexdrummer.paths import sweeps_dir
 
 log = logging.getLogger(__name__)
 SWEEPS_DIR = sweeps_dir()
+SLURM_LAUNCHER_TARGET = "hydra_plugins.dexdrummer_slurm.SlurmLauncher"  # dexdrummer/sweep_slurm.py
 
 
 def sweep_names() -> list[str]:
@@ -79,6 +80,10 @@ def hydra_args(name: str, out: Path, overrides: list[str], launcher: str = "jobl
             # At scale=cpu one run at a time: its two worker environments fill the two cores, which
             # is how the throughput its frame budget was sized on was measured.
             args += [f"hydra.launcher.n_jobs={1 if scale == 'cpu' else 2}"]
+    elif "hydra.launcher._target_" not in given and \
+            [o for o in overrides if o.startswith("hydra/launcher=")][-1] == "hydra/launcher=submitit_slurm":
+        # The plugin's launcher with its options unchanged, waiting for all the jobs (sweep_slurm.py).
+        args += [f"hydra.launcher._target_={SLURM_LAUNCHER_TARGET}"]
     return args + list(overrides)
 
 
@@ -151,6 +156,11 @@ def run_one(cfg) -> dict:
         log.info("%s: finished before, skipped", out.name)
         return json.loads((out / "DONE").read_text())
     (out / "error.txt").unlink(missing_ok=True)
+    if _in_slurm_job():
+        # Which job trains which run: the run's sweep.log says (squeue, scancel and sacct name jobs).
+        env = os.environ
+        job = f"{env['SLURM_ARRAY_JOB_ID']}_{env['SLURM_ARRAY_TASK_ID']}" if "SLURM_ARRAY_JOB_ID" in env else env["SLURM_JOB_ID"]
+        log.info("%s: SLURM job %s on %s", out.name, job, env.get("SLURMD_NODENAME", "?"))
     try:
         condition = cfg.get("condition")
         if condition is not None:
@@ -171,9 +181,15 @@ def run_one(cfg) -> dict:
             from dexdrummer.agents.ppo import train
 
             metrics = train(cfg, out)
-    except TrainingInterrupted:
+    except TrainingInterrupted as exc:
         if _sweep_gone():
             os._exit(143)  # its checkpoint is written; with no sweep to report to, nothing is left to do
+        if _in_slurm_job():
+            # Cancelled, at its time limit or preempted: the job ends here, and its result tells the
+            # sweep that the run stopped (rather than no result, which a cluster without accounting
+            # cannot tell from a job still running).
+            log.warning("%s: %s", out.name, exc)
+            return {"stopped": str(exc)}
         raise
     except Exception as exc:  # a failed run must not stop the sweep
         (out / "error.txt").write_text(f"{type(exc).__name__}: {exc}\n\n{traceback.format_exc()}")
@@ -247,6 +263,12 @@ def _planner_only_to_wandb(cfg, out: Path, metrics: dict) -> None:
     _finish_wandb()
 
 
+def _in_slurm_job() -> bool:
+    """Whether this run is a job of the SLURM launcher (submitit's job, not a local sweep that
+    happens to run inside a SLURM allocation)."""
+    return os.environ.get("SUBMITIT_EXECUTOR") == "slurm" and "SLURM_JOB_ID" in os.environ
+
+
 def _finish_wandb() -> None:
     """Ends this job's wandb run, if any, before the worker takes the next job."""
     wandb = sys.modules.get("wandb")
@@ -300,7 +322,8 @@ def _end_with_the_sweep(poll_s: float = 1.0) -> None:
 
 def launch(name: str, out: Path, overrides: list[str]) -> list[str]:
     """Runs the sweep in this process through ``hydra.main`` (hydra parses ``sys.argv``); returns
-    the names of the runs that failed."""
+    the names of the runs that failed (``error.txt``) and of those whose SLURM jobs ended before
+    the run finished (cancelled, out of time, lost: the same command continues them)."""
     import hydra
 
     args = hydra_args(name, out, overrides)  # an unknown sweep first
@@ -324,4 +347,9 @@ def launch(name: str, out: Path, overrides: list[str]) -> list[str]:
     finally:
         sys.argv = argv
         os.environ.pop(SWEEP_PID_ENV, None)
-    return failed_runs(out)
+    unfinished = []
+    if f"hydra.launcher._target_={SLURM_LAUNCHER_TARGET}" in args:
+        from dexdrummer.sweep_slurm import take_unfinished
+
+        unfinished = take_unfinished()
+    return sorted(set(failed_runs(out)) | set(unfinished))

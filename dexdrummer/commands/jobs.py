@@ -109,19 +109,23 @@ def cmd_export_policy(args: argparse.Namespace) -> int:
 def cmd_sweep(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from dexdrummer.sweep import launch
+    from dexdrummer.sweep import failed_runs, launch
 
     scale = next((o.split("=", 1)[1] for o in reversed(args.overrides) if o.startswith("scale=")), "cpu")
     default_out = f"runs/sweeps/{args.name}" + ("" if scale == "cpu" else f"_{scale}")  # scales never share runs
     out = next((o.split("=", 1)[1] for o in args.overrides if o.startswith("out=")), default_out)
     rest = [o for o in args.overrides if not o.startswith("out=")]
-    failed = launch(args.name, Path(out).resolve(), rest)
+    not_done = launch(args.name, Path(out).resolve(), rest)
     print(f"sweep {args.name} -> {out} (dexdrummer report {out})")
+    failed = [r for r in not_done if r in set(failed_runs(Path(out).resolve()))]
+    stopped = [r for r in not_done if r not in failed]
     if failed:
         print(f"dexdrummer: error: {len(failed)} run{'s' if len(failed) > 1 else ''} failed (see each error.txt): "
               + ", ".join(failed), file=sys.stderr)
-        return 1
-    return 0
+    if stopped:  # SLURM jobs cancelled, out of time or lost
+        print(f"dexdrummer: error: {len(stopped)} run{'s' if len(stopped) > 1 else ''} stopped before finishing "
+              "(the same command continues from the checkpoints): " + ", ".join(stopped), file=sys.stderr)
+    return 1 if not_done else 0
 
 
 def cmd_report(args: argparse.Namespace) -> int:
