@@ -1,5 +1,6 @@
 # DexDrummer set-up: `make demo` runs the main job on its defaults, `make test` runs the tests.
 # Both create .venv in the checkout and install into it when pyproject.toml or setup.py changed (idempotent).
+# `make test-slurm` runs the SLURM sweep test on a one-node cluster of this machine (about 4 min).
 
 PYTHON ?= python3
 VENV := .venv
@@ -16,7 +17,7 @@ EGL_PACKAGES := libegl1 libegl-mesa0 libgl1-mesa-dri
 AUDIO_PACKAGES := fluidsynth timgm6mb-soundfont
 BROWSER_PACKAGES := chromium
 
-.PHONY: install demo test test-fast sysdeps clean
+.PHONY: install demo test test-fast test-slurm sysdeps clean
 
 install: $(STAMP) sysdeps
 
@@ -70,6 +71,19 @@ test: install
 
 test-fast: install
 	MUJOCO_GL=egl $(BIN)/python -m pytest $(PYTEST_ARGS) -m "not slow"
+
+# A sweep through hydra's submitit SLURM launcher on a real scheduler: scripts/slurm/local_cluster.sh
+# installs (root, apt) and starts slurmctld, slurmd and munged on this machine, the test cancels a
+# job mid-run and relaunches the sweep; the cluster is stopped afterwards unless it was already up.
+# Its key lines: runs/test-slurm.log.
+SLURM_CLUSTER := scripts/slurm/local_cluster.sh
+test-slurm: install
+	@up=0; $(SLURM_CLUSTER) status >/dev/null 2>&1 && up=1; \
+	$(SLURM_CLUSTER) start || exit 1; \
+	mkdir -p runs; rm -f runs/test-slurm.log; \
+	eval "$$($(SLURM_CLUSTER) env)"; \
+	DEXDRUMMER_SLURM_TEST_LOG=runs/test-slurm.log MUJOCO_GL=egl $(BIN)/python -m pytest -m slurm -p no:xdist -s tests/test_slurm.py; \
+	rc=$$?; [ $$up = 1 ] || $(SLURM_CLUSTER) stop; exit $$rc
 
 clean:
 	rm -rf $(VENV) .pytest_cache .hypothesis
