@@ -3,7 +3,8 @@
 A sweep file is a hydra config on top of ``conf/config.yaml`` whose ``hydra.sweeper.params`` is the
 grid. Runs go through hydra's launchers: ``joblib`` (processes on this machine, the default) or
 ``submitit_slurm`` (``hydra/launcher=submitit_slurm hydra.launcher.partition=... timeout_min=...
-gpus_per_node=... cpus_per_task=...``), unchanged. Each run's directory is named by its overrides,
+gpus_per_node=... cpus_per_task=...``, the plugin's options; its launcher made to wait for every
+job: ``sweep_slurm.py``). Each run's directory is named by its overrides,
 so a relaunch finds the runs that finished (``DONE``) and skips them; a run that fails leaves
 ``error.txt`` and does not stop the others.
 
@@ -161,6 +162,7 @@ def run_one(cfg) -> dict:
         env = os.environ
         job = f"{env['SLURM_ARRAY_JOB_ID']}_{env['SLURM_ARRAY_TASK_ID']}" if "SLURM_ARRAY_JOB_ID" in env else env["SLURM_JOB_ID"]
         log.info("%s: SLURM job %s on %s", out.name, job, env.get("SLURMD_NODENAME", "?"))
+        _stop_at_slurms_warning()
     try:
         condition = cfg.get("condition")
         if condition is not None:
@@ -267,6 +269,20 @@ def _in_slurm_job() -> bool:
     """Whether this run is a job of the SLURM launcher (submitit's job, not a local sweep that
     happens to run inside a SLURM allocation)."""
     return os.environ.get("SUBMITIT_EXECUTOR") == "slurm" and "SLURM_JOB_ID" in os.environ
+
+
+def _stop_at_slurms_warning() -> None:
+    """SLURM's warning before a job's time limit (``--signal=USR2@signal_delay_s``) stops the run
+    as SIGTERM does, with a checkpoint of its last batch. submitit's own handler of it raises in
+    the middle of training (with ``max_num_timeout=0``, hydra's default), which recorded the run as
+    failed and lost what it had trained since its last periodic checkpoint."""
+    import signal
+
+    def as_sigterm(signum, frame):
+        log.warning("SLURM's time-limit warning (%s): stopping with a checkpoint", signal.Signals(signum).name)
+        os.kill(os.getpid(), signal.SIGTERM)
+
+    signal.signal(signal.SIGUSR2, as_sigterm)
 
 
 def _finish_wandb() -> None:

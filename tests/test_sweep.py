@@ -194,6 +194,70 @@ def test_the_slurm_launcher_config_composes():
     assert cfg.agent.num_envs == 1024 and len(cfg.hydra.sweeper.params.song.split(",")) == 12  # the paper's grid
 
 
+def test_a_slurm_sweep_runs_through_dexdrummers_launcher_with_the_plugins_options(tmp_path):
+    from hydra import compose, initialize_config_dir
+    from hydra.core.plugins import Plugins
+    from hydra.plugins.launcher import Launcher
+
+    from dexdrummer.config import config_dir
+    from dexdrummer.sweep import SLURM_LAUNCHER_TARGET, SWEEPS_DIR, hydra_args
+
+    args = hydra_args("smoke", tmp_path, ["hydra/launcher=submitit_slurm", "hydra.launcher.partition=cpu"])
+    assert f"hydra.launcher._target_={SLURM_LAUNCHER_TARGET}" in args
+    assert not any("_target_" in a for a in hydra_args("smoke", tmp_path, []))  # joblib: unchanged
+    with initialize_config_dir(str(SWEEPS_DIR), version_base="1.3"):
+        cfg = compose("smoke", return_hydra_config=True,
+                      overrides=[f"hydra.searchpath=[file://{config_dir()}]", *[a for a in args if a.startswith("hydra")
+                                                                                  and "sweep" not in a]])
+    assert cfg.hydra.launcher._target_ == SLURM_LAUNCHER_TARGET and cfg.hydra.launcher.partition == "cpu"
+    # hydra makes launchers only of the plugins it finds under hydra_plugins.
+    assert SLURM_LAUNCHER_TARGET in {f"{c.__module__}.{c.__name__}" for c in Plugins.instance().discover(Launcher)}
+
+
+def test_without_accounting_a_job_gone_from_squeue_has_ended(monkeypatch, tmp_path):
+    import subprocess as sp
+
+    from dexdrummer import sweep_slurm
+
+    answers = {}
+
+    def squeue(cmd, **kw):
+        out, err, rc = answers[cmd[cmd.index("-j") + 1]]
+        return sp.CompletedProcess(cmd, rc, out, err)
+
+    monkeypatch.setattr(sweep_slurm.subprocess, "run", squeue)
+    answers.update({"1_0": ("RUNNING\n", "", 0), "1_1": ("CANCELLED\n", "", 0), "1_2": ("", "", 0),
+                    "1_3": ("", "slurm_load_jobs error: Invalid job id specified", 1),
+                    "1_4": ("", "slurm_load_jobs error: Unable to contact slurm controller", 1)})
+
+    class Job:
+        def __init__(self, job_id):
+            self.job_id = job_id
+            self.paths = type("P", (), {"result_pickle": tmp_path / f"{job_id}_result.pkl"})()
+
+    ended = {j: sweep_slurm._ended(Job(j), accounting=False) for j in answers}
+    # A controller that does not answer says nothing: the job is waited for.
+    assert ended == {"1_0": False, "1_1": True, "1_2": True, "1_3": True, "1_4": False}
+    (tmp_path / "1_0_result.pkl").write_bytes(b"")
+    assert sweep_slurm._ended(Job("1_0"), accounting=False)  # its result is written
+
+
+def test_slurms_time_limit_warning_stops_a_run_as_sigterm_does():
+    import dexdrummer.sweep as sweep
+
+    got = []
+    before = {s: signal.getsignal(s) for s in (signal.SIGUSR2, signal.SIGTERM)}
+    try:
+        signal.signal(signal.SIGTERM, lambda signum, frame: got.append(signum))  # a training run's handler
+        sweep._stop_at_slurms_warning()
+        os.kill(os.getpid(), signal.SIGUSR2)  # `--signal=USR2@signal_delay_s` before the time limit
+        _wait_for(lambda: got, 5, "SIGTERM")
+    finally:
+        for s, handler in before.items():
+            signal.signal(s, handler)
+    assert got == [signal.SIGTERM]
+
+
 def test_an_unknown_sweep_is_one_line(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "dexdrummer.cli", "sweep", "nope", f"out={tmp_path}"],
                           capture_output=True, text=True, timeout=60)

@@ -12,7 +12,7 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 # What the wheel is built from (a copy, so that the build leaves no build/ or egg-info here).
-SOURCES = ("dexdrummer", "conf", "sweeps", "setup.py", "pyproject.toml", "README.md")
+SOURCES = ("dexdrummer", "hydra_plugins", "conf", "sweeps", "setup.py", "pyproject.toml", "README.md")
 
 
 def _run(args, **kw) -> subprocess.CompletedProcess:
@@ -58,3 +58,7 @@ def test_wheel_in_a_fresh_venv_plays_a_song(tmp_path):
     proc = subprocess.run([str(python), "-m", "dexdrummer.cli", "sweep", "no_such_sweep"], cwd=cwd, env=env,
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2 and "fixed_vs_reactive" in proc.stderr
+    # The sweeps' SLURM launcher is a hydra plugin of the wheel: hydra finds it.
+    found = _run([str(python), "-c", "from hydra.core.plugins import Plugins; from hydra.plugins.launcher import "
+                  "Launcher; print([c.__module__ for c in Plugins.instance().discover(Launcher)])"], cwd=cwd, env=env)
+    assert "hydra_plugins.dexdrummer_slurm" in found.stdout
