@@ -87,12 +87,13 @@ def test_a_cancelled_job_resumes_from_its_checkpoint_and_the_finished_run_is_ski
     out = tmp_path / "smoke"
     key(f"sweep: dexdrummer {' '.join(SWEEP)} out={out}")
     first = _sweep(out, cluster, tmp_path / "first.log")
+    jobs = {}
     try:
-        def runs():
+        def both_started():
             found = {p.name.split(",", 1)[0].split("=", 1)[1]: p for p in out.glob("+condition=*") if p.is_dir()}
             return found if len(found) == 2 and all(_job_of(p) for p in found.values()) else None
 
-        runs = _wait_for(runs, 180, "both runs' jobs to start", first)
+        runs = _wait_for(both_started, 180, "both runs' jobs to start", first)
         jobs = {c: _job_of(p) for c, p in runs.items()}
         key(f"jobs: {jobs}")
         # The job of the array's first task: the plugin's launcher, which collects the results in
@@ -108,10 +109,11 @@ def test_a_cancelled_job_resumes_from_its_checkpoint_and_the_finished_run_is_ski
     finally:
         if first.poll() is None:
             first.kill()
-            subprocess.run(["scancel", *[j for j in jobs.values()]], env=cluster, timeout=30)
+            if jobs:
+                subprocess.run(["scancel", *jobs.values()], env=cluster, timeout=30)
     text = (tmp_path / "first.log").read_text()
     key(f"first sweep: exit {rc}; " + " | ".join(l for l in text.splitlines() if "dexdrummer: error" in l))
-    assert rc == 1 and f"1 run stopped before finishing" in text and runs[victim].name in text
+    assert rc == 1 and "1 run stopped before finishing" in text and runs[victim].name in text
     # The sweep waited for the other job: it had finished when the sweep returned.
     assert (runs[other] / "DONE").is_file() and not (runs[victim] / "DONE").exists()
     stopped_at = torch.load(runs[victim] / "checkpoints" / "last.pt", weights_only=False)["frames"]
