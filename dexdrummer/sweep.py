@@ -84,6 +84,11 @@ def hydra_args(name: str, out: Path, overrides: list[str], launcher: str = "jobl
     elif "hydra.launcher._target_" not in given and \
             [o for o in overrides if o.startswith("hydra/launcher=")][-1] == "hydra/launcher=submitit_slurm":
         # The plugin's launcher with its options unchanged, waiting for all the jobs (sweep_slurm.py).
+        import importlib.util
+
+        if importlib.util.find_spec(SLURM_LAUNCHER_TARGET.rsplit(".", 1)[0]) is None:
+            raise ConfigError("hydra/launcher=submitit_slurm: no hydra_plugins.dexdrummer_slurm (an install older "
+                              "than its launcher: pip install -e . again, or make install)")
         args += [f"hydra.launcher._target_={SLURM_LAUNCHER_TARGET}"]
     return args + list(overrides)
 
