@@ -15,7 +15,7 @@ import torch
 
 pytestmark = [pytest.mark.slurm, pytest.mark.slow]
 
-TOTAL = 768  # frames a run trains: about a minute a run, two side by side on two cores
+TOTAL = 768  # frames a run trains: 20-60 s a run here (two side by side on two cores), by the load
 SWEEP = ["sweep", "smoke", "+condition=fixed_grasp,arm_driven", "logger=csv", f"agent.total_frames={TOTAL}",
          "agent.frames_per_batch=64", "agent.minibatch_size=32", "agent.eval_every_frames=384",
          "agent.checkpoint_every_frames=128", "segment.duration_s=1.0",
