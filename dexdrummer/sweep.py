@@ -341,7 +341,16 @@ def _end_with_the_sweep(poll_s: float = 1.0) -> None:
     threading.Thread(target=watch, name="end-with-the-sweep", daemon=True).start()
 
 
-def launch(name: str, out: Path, overrides: list[str]) -> list[str]:
+class RunsNotDone(list):
+    """The runs a launch left unfinished: those that failed (``error.txt``), then those whose SLURM
+    jobs ended before the run finished (``stopped``: cancelled, out of time, lost)."""
+
+    def __init__(self, failed: list[str], stopped: list[str]):
+        self.failed, self.stopped = list(failed), [r for r in stopped if r not in failed]
+        super().__init__([*self.failed, *self.stopped])
+
+
+def launch(name: str, out: Path, overrides: list[str]) -> RunsNotDone:
     """Runs the sweep in this process through ``hydra.main`` (hydra parses ``sys.argv``); returns
     the names of the runs that failed (``error.txt``) and of those whose SLURM jobs ended before
     the run finished (cancelled, out of time, lost: the same command continues them)."""
@@ -373,4 +382,4 @@ def launch(name: str, out: Path, overrides: list[str]) -> list[str]:
         from dexdrummer.sweep_slurm import take_unfinished
 
         unfinished = take_unfinished()
-    return sorted(set(failed_runs(out)) | set(unfinished))
+    return RunsNotDone(failed_runs(out), unfinished)

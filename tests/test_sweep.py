@@ -386,3 +386,13 @@ def test_scale_is_checked_and_a_directory_keeps_its_scale(tmp_path):
     (out / "sweep.json").write_text(json.dumps({"name": "residual", "scale": "cpu", "keys": ["control", "seed"]}))
     with pytest.raises(ConfigError, match="at scale cpu"):
         launch("residual", out, ["scale=paper"])
+
+
+def test_runs_stopped_on_slurm_are_named_apart_from_failed_ones(capsys, monkeypatch, tmp_path):
+    import dexdrummer.sweep as sweep
+
+    monkeypatch.setattr(sweep, "launch", lambda name, out, overrides: sweep.RunsNotDone(["a"], ["b"]))
+    assert main(["sweep", "smoke", f"out={tmp_path}"]) == 1
+    assert capsys.readouterr().err.strip().splitlines() == [
+        "dexdrummer: error: 1 run failed (see each error.txt): a",
+        "dexdrummer: error: 1 run stopped before finishing (the same command continues from the checkpoints): b"]

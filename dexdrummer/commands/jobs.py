@@ -109,7 +109,7 @@ def cmd_export_policy(args: argparse.Namespace) -> int:
 def cmd_sweep(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from dexdrummer.sweep import failed_runs, launch
+    from dexdrummer.sweep import RunsNotDone, launch
 
     scale = next((o.split("=", 1)[1] for o in reversed(args.overrides) if o.startswith("scale=")), "cpu")
     default_out = f"runs/sweeps/{args.name}" + ("" if scale == "cpu" else f"_{scale}")  # scales never share runs
@@ -117,8 +117,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     rest = [o for o in args.overrides if not o.startswith("out=")]
     not_done = launch(args.name, Path(out).resolve(), rest)
     print(f"sweep {args.name} -> {out} (dexdrummer report {out})")
-    failed = [r for r in not_done if r in set(failed_runs(Path(out).resolve()))]
-    stopped = [r for r in not_done if r not in failed]
+    stopped = not_done.stopped if isinstance(not_done, RunsNotDone) else []
+    failed = [r for r in not_done if r not in stopped]
     if failed:
         print(f"dexdrummer: error: {len(failed)} run{'s' if len(failed) > 1 else ''} failed (see each error.txt): "
               + ", ".join(failed), file=sys.stderr)
