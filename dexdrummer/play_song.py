@@ -14,6 +14,7 @@ from __future__ import annotations
 import logging
 import time
 
+from dexdrummer.envs.episode_score import target_score
 from dexdrummer.performance.record import LONG_PERFORMANCE_S
 
 log = logging.getLogger("dexdrummer.play")  # the command's name, as its log lines have always said
@@ -23,15 +24,6 @@ def _best_f1(n_hits: int, n_dropped: int) -> float:
     """The F1 of a performance that plays every planned hit and nothing else."""
     played = n_hits - n_dropped
     return 2 * played / (n_hits + played) if n_hits else 1.0
-
-
-def target_score(task_cfg):
-    """The score the task's episode plays (a bad song, file or segment is refused here, before the
-    simulator is imported)."""
-    from dexdrummer.envs.episode_score import build_score
-    from dexdrummer.kit import load_kit_layout
-
-    return build_score(task_cfg, load_kit_layout(task_cfg.kit).piece_names)[0]
 
 
 def warn_if_long(task_cfg, score=None) -> None:

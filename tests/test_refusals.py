@@ -71,8 +71,8 @@ def test_finger_strokes_play_one_drum_on_any_kit(tmp_path):
 
     from dexdrummer.config import ConfigError, compose
     from dexdrummer.envs.config import task_config_from
+    from dexdrummer.envs.episode_score import target_score
     from dexdrummer.envs.nominal import check_finger_score
-    from dexdrummer.play_song import target_score
 
     def only(name, note):
         track = mido.MidiTrack([mido.MetaMessage("set_tempo", tempo=500_000, time=0)])

@@ -496,6 +496,8 @@ def deploy(own: Mapping[str, str], run_overrides=None, deploy_overrides: Sequenc
     mode = own.get("mode", twin_cfg.get("mode", "closed"))
     if mode not in MODES:
         raise DeployError(f"mode must be closed or open, not {mode!r}")
+    twin_cfg["latency_ms"] = _number(own, "latency_ms", twin_cfg.get("latency_ms", 20.0))
+    twin_cfg["noise_std"] = _number(own, "noise_std", twin_cfg.get("noise_std", 0.0))
     if not own.get("checkpoint"):
         raise ConfigError("deploy needs checkpoint=PATH (a run directory or a .pt file)")
     existing_checkpoint(own["checkpoint"], prefer="best")  # a missing one refused before torch is imported
@@ -506,8 +508,6 @@ def deploy(own: Mapping[str, str], run_overrides=None, deploy_overrides: Sequenc
     from dexdrummer.deploy.tracker import StickTracker, TrackerConfig
     from dexdrummer.performance import performance_metrics, run_dir, write_performance
 
-    twin_cfg["latency_ms"] = _number(own, "latency_ms", twin_cfg.get("latency_ms", 20.0))
-    twin_cfg["noise_std"] = _number(own, "noise_std", twin_cfg.get("noise_std", 0.0))
     settings = TwinSettings.from_dict(twin_cfg)
     state = load_checkpoint(own["checkpoint"], prefer="best")  # a run directory: the policy eval plays
     t0 = time.perf_counter()

@@ -42,3 +42,11 @@ def build_score(cfg: TaskConfig, piece_names: tuple[str, ...]) -> tuple[Score, d
                     cfg.segment_start_s)
     shifted = tuple(Hit(h.time_s + cfg.lead_in_s, h.piece, h.velocity) for h in kept)
     return Score(shifted, score.name, score.tempo_bpm, score.end_s + cfg.lead_in_s), dropped
+
+
+def target_score(cfg: TaskConfig) -> Score:
+    """The score the task's episode plays, from its config alone (a bad song, file or segment is
+    refused here, before the simulator is imported)."""
+    from dexdrummer.kit import load_kit_layout
+
+    return build_score(cfg, load_kit_layout(cfg.kit).piece_names)[0]
