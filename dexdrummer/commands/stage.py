@@ -12,8 +12,11 @@ from dexdrummer.config import split_own
 
 def _task_overrides(overrides: list[str]) -> tuple[list[str], dict[str, str]]:
     """Splits ``task=NAME``/``task.KEY=V`` (hydra) from this command's own ``key=value`` options."""
+    # perturb=table and perturb.KEY=VALUE (grasp-check mode=fingers) are this command's own too: an
+    # unknown perturb.KEY is refused by name, not passed to hydra.
+    perturb = [o.partition("=")[0] for o in overrides if o.partition("=")[0].split(".")[0] == "perturb"]
     own, hydra = split_own(overrides, ("out", "camera", "width", "height", "duration_s", "rate_hz", "grasp_mode",
-                                       "lift", "press", "mode"))
+                                       "lift", "press", "mode", *perturb))
     return hydra, own
 
 
@@ -74,6 +77,18 @@ def cmd_grasp_check(args: argparse.Namespace) -> int:
     mode = own.get("mode", "arm")
     if mode not in ("arm", "fingers"):
         raise ConfigError(f"grasp-check mode must be 'arm' or 'fingers', not {mode!r}")
+    perturb_options = {k.partition(".")[2]: v for k, v in own.items() if k.startswith("perturb.")}
+    table = own.get("perturb")
+    if (table is not None or perturb_options) and mode != "fingers":
+        raise ConfigError("perturb= and perturb.KEY= are grasp-check mode=fingers options")
+    if table is not None and table != "table":
+        raise ConfigError(f"perturb= takes 'table' (the robustness table), not {table!r}; perturb.KEY=VALUE sets one "
+                          "perturbation")
+    if table is not None and perturb_options:
+        raise ConfigError("perturb=table runs its own cases: give it no perturb.KEY= options")
+    from dexdrummer.envs.perturbation import perturbation_from_options
+
+    perturbation = perturbation_from_options(perturb_options) if perturb_options else None
     composed = compose(hydra)
     cfg = task_config_from(composed)
     if mode == "fingers":
@@ -88,12 +103,22 @@ def cmd_grasp_check(args: argparse.Namespace) -> int:
                               f"rate_hz={slowest:g}, not {duration_s:g}")
         lift = _positive(own, "lift", own.get("lift", stroke.lift))
         reactive = replace(cfg, grasp_mode="reactive")
+        if table is not None:
+            return _finger_robustness_table(args, reactive, rates, duration_s, lift, stroke)
 
         from dexdrummer.envs.grasp_check import check_finger_strokes
 
-        reports = check_finger_strokes(reactive, rates_hz=rates, duration_s=duration_s, lift=lift, stroke=stroke)
+        reports = check_finger_strokes(reactive, rates_hz=rates, duration_s=duration_s, lift=lift, stroke=stroke,
+                                       perturbation=perturbation)
+        if perturbation is not None and not args.json:
+            print(f"perturbed: {perturbation.label()}")
         if args.json:
-            print(json.dumps({"finger_strokes": [r.to_dict() for r in reports]}))
+            out = {"finger_strokes": [r.to_dict() for r in reports]}
+            if perturbation is not None:
+                from dataclasses import asdict
+
+                out["perturbation"] = asdict(perturbation)
+            print(json.dumps(out))
             return 0
         for r in reports:
             print(f"{cfg.name} finger strokes at {r.rate_hz:g} Hz: tip {r.tip_peak_to_peak_mm} mm peak to peak, "
@@ -120,6 +145,41 @@ def cmd_grasp_check(args: argparse.Namespace) -> int:
         print(f"{r.task} [{r.grasp_mode}] {r.duration_s:g} s of strikes at {r.rate_hz:g} Hz: hold ratio "
               f"{r.hold_ratio}, max drift {r.max_drift_mm} mm, hits {r.hits} of {r.strikes} strikes "
               f"({r.single_hit_strikes} with exactly one), impact speed {r.impact_speed_range} m/s")
+    return 0
+
+
+def _finger_robustness_table(args, cfg, rates, duration_s: float, lift: float, stroke) -> int:
+    """``grasp-check mode=fingers perturb=table``: the finger strokes under each of the table's
+    perturbations (``envs.finger_robustness``), one line per case and rate as it comes, then the
+    markdown table and the worst figure of each goal."""
+    from dataclasses import asdict
+
+    from dexdrummer.config import ConfigError
+    from dexdrummer.envs import finger_robustness as robustness
+    from dexdrummer.envs.perturbation import table_cases
+
+    other = [r for r in rates if r not in robustness.SWING_GOAL_MM]
+    if other:
+        raise ConfigError(f"perturb=table measures the goals set at {sorted(robustness.SWING_GOAL_MM)} Hz, not "
+                          f"rate_hz={other[0]:g}")
+
+    def progress(row):
+        r = row.report
+        print(f"{row.case} at {r['rate_hz']:g} Hz: tip {r['tip_peak_to_peak_mm']} mm, {r['single_hit_cycles']} of "
+              f"{r['cycles']} cycles one hit ({r['hits']} hits), {r['impact_speed_mean']} m/s, hold {r['hold_ratio']}, "
+              f"drift {r['max_drift_mm']} mm; goals missed: "
+              f"{', '.join(k for k, ok in row.goals.items() if not ok) or 'none'}", file=sys.stderr, flush=True)
+
+    rows = robustness.run_table(cfg, table_cases(), rates_hz=rates, duration_s=duration_s, stroke=stroke, lift=lift,
+                                progress=progress)
+    if args.json:
+        print(json.dumps({"task": cfg.name, "duration_s": duration_s, "rows": [asdict(r) for r in rows]}))
+    else:
+        print(f"{cfg.name}: finger strokes for {duration_s:g} s at {', '.join(f'{r:g}' for r in rates)} Hz "
+              "under perturbation (**x**: a goal missed)\n")
+        print(robustness.markdown_table(rows))
+        print()
+        print(robustness.summary(rows))
     return 0
 
 

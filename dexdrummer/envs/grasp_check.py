@@ -133,13 +133,14 @@ class FingerStrokeReport:
 
 def check_finger_strokes(cfg: TaskConfig, rates_hz=(2.0, 4.0), duration_s: float = 20.0,
                          lift: float | None = None, stroke=None, hand: int = 0,
-                         seed: int = 0, record=None) -> list[FingerStrokeReport]:
+                         seed: int = 0, record=None, perturbation=None) -> list[FingerStrokeReport]:
     """Finger strokes with the arm still: hand ``hand``'s arm holds the stick's settled tip ``lift``
     above the piece nearest its start; its fingers strike at each rate for ``duration_s`` with
     ``stroke`` (``planning.finger_stroke``; None: the default planner's), added to the settled
     finger targets. Needs the reactive grasp (the fixed grasp has no finger actions). Any other
     hand holds its starting pose. The hands hold the grip with its finger strokes' settings
-    (``GraspSpec.for_stroke``)."""
+    (``GraspSpec.for_stroke``). ``perturbation``: an ``envs.perturbation.Perturbation`` the stage
+    carries (None: none)."""
     from dexdrummer.config import ConfigError
     from dexdrummer.planning.finger_stroke import periodic_profile, stroke_offsets
 
@@ -164,7 +165,12 @@ def check_finger_strokes(cfg: TaskConfig, rates_hz=(2.0, 4.0), duration_s: float
     from dexdrummer.envs.composer_env import make_composer_env
     from dexdrummer.envs.scripted import plan_stroke
 
-    env = make_composer_env(run, seed=seed)
+    if perturbation is None:
+        env = make_composer_env(run, seed=seed)
+    else:
+        from dexdrummer.envs.perturbation import make_perturbed_env
+
+        env = make_perturbed_env(run, perturbation, seed=seed)
     for rate in rates_hz:
         env.reset()
         task, physics = env.task, env.physics
