@@ -1,0 +1,86 @@
+"""Finger strokes on a stage a little off (issue 37, item 4): the perturbations and their table.
+
+docs/notes/finger_stroke_robustness.md has the full table (20 s, every corner of the issue's bounds).
+"""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from dexdrummer.config import ConfigError
+from dexdrummer.envs.perturbation import (ISSUE_BOUNDS, Perturbation, make_perturbed_env,
+                                          perturbation_from_options, table_cases)
+
+
+@pytest.mark.parametrize("options, message", [
+    ({"nosuch": "1"}, "unknown perturb.nosuch"),
+    ({"seed": "1.5"}, "perturb.seed must be a whole number"),
+    ({"joint_noise_rad": "-0.001"}, "perturb.joint_noise_rad is a noise half-width"),
+    ({"stick_mass_scale": "abc"}, "perturb.stick_mass_scale must be a number"),
+    ({"stick_friction_scale": "nan"}, "perturb.stick_friction_scale must be within"),
+    ({"grip_offset_m": "0.02"}, "perturb.grip_offset_m must be within"),
+])
+def test_a_bad_perturbation_is_one_config_error_naming_its_key(options, message):
+    with pytest.raises(ConfigError, match=message):
+        perturbation_from_options(options)
+
+
+def test_perturbation_options_parse_and_label():
+    p = perturbation_from_options({"seed": "3", "joint_noise_rad": "0.001", "stick_mass_scale": "1.05",
+                                   "grip_offset_m": "-0.002"})
+    assert p == Perturbation(seed=3, joint_noise_rad=0.001, stick_mass_scale=1.05, grip_offset_m=-0.002)
+    assert p.label() == "noise 1 mrad (seed 3), mass +5 %, grip -2 mm"
+    assert Perturbation(seed=4).is_nominal and Perturbation().label() == "nominal"
+
+
+def test_the_table_covers_each_bound_at_both_ends_and_draws_within_them():
+    cases = table_cases(n_random=3)
+    assert len(cases) == 13 and cases[0].is_nominal  # nominal, 3 reading errors, 3 x 2 corners, 3 random
+    b = ISSUE_BOUNDS
+    assert {c.joint_bias_rad for c in cases[1:3]} == {b["joint_rad"], -b["joint_rad"]}
+    assert {c.grip_offset_m for c in cases} >= {b["grip_offset_m"], -b["grip_offset_m"]}
+    for c in cases[-3:]:
+        assert c.joint_noise_rad == b["joint_rad"] and abs(c.joint_bias_rad) <= b["joint_rad"]
+        assert abs(c.stick_mass_scale - 1) <= b["stick_mass"] and abs(c.stick_friction_scale - 1) <= b["stick_friction"]
+        assert abs(c.grip_offset_m) <= b["grip_offset_m"]
+    assert table_cases(n_random=3) == cases  # seeded
+
+
+@pytest.mark.parametrize("args", [["perturb.seed=x"], ["perturb=tabel"], ["perturb=table", "perturb.seed=1"],
+                                  ["perturb=table", "rate_hz=3"], ["mode=arm", "perturb.seed=1"]])
+def test_grasp_check_bad_perturb_options_are_one_line_and_exit_2(capsys, args):
+    from dexdrummer.cli import main
+
+    assert main(["grasp-check", "task=unimanual_exercise", "mode=fingers", *args]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("dexdrummer: error:")
+
+
+def test_the_perturbed_stage_carries_the_perturbation(unimanual_cfg):
+    p = Perturbation(stick_mass_scale=1.05, stick_friction_scale=0.95, grip_offset_m=0.002)
+    env = make_perturbed_env(replace(unimanual_cfg, stroke="fingers"), p, seed=0)
+    env.reset()
+    task, physics = env.task, env.physics
+    m = physics.model
+    assert m.body_mass[task._stick_body] == pytest.approx([0.05 * 1.05])
+    assert np.allclose(task._nominal_friction, 0.95)
+    hand = physics.bind([g for g in task.hands[0].mjcf_model.find_all("geom") if g.contype != 0]).element_id
+    touching = hand[m.geom_contype[hand] != 0]
+    assert np.allclose(m.geom_friction[touching, 0], 0.95)  # the larger of the two is the contact's
+    spec = task.grasp_spec
+    nominal = type(task).__mro__[1](replace(unimanual_cfg, stroke="fingers")).grasp_spec  # SongTask's own
+    moved = nominal.fulcrum_in_palm - spec.fulcrum_in_palm
+    axis = nominal.axis_in_palm / np.linalg.norm(nominal.axis_in_palm)
+    assert moved == pytest.approx(0.002 * axis)  # gripped 2 mm nearer the tip: the stick 2 mm further back
+
+
+def test_no_perturbation_is_the_unperturbed_check_and_reading_noise_moves_it(unimanual_cfg):
+    from dexdrummer.envs.grasp_check import check_finger_strokes
+
+    (plain,) = check_finger_strokes(unimanual_cfg, rates_hz=(4.0,), duration_s=2.0)
+    (same,) = check_finger_strokes(unimanual_cfg, rates_hz=(4.0,), duration_s=2.0, perturbation=Perturbation(seed=7))
+    (noisy,) = check_finger_strokes(unimanual_cfg, rates_hz=(4.0,), duration_s=2.0,
+                                    perturbation=Perturbation(joint_noise_rad=0.001, seed=1))
+    assert same == plain
+    assert noisy.tip_peak_to_peak_mm != plain.tip_peak_to_peak_mm
