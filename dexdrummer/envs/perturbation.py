@@ -4,7 +4,8 @@ A ``Perturbation`` is what issue 37 asks the finger strokes to survive (``ISSUE_
 on the hand's joint readings, +-5 % stick mass and friction, +-2 mm grip offset). It builds a
 ``PerturbedTask``, a ``SongTask`` whose model and servos carry it:
 
-- joint readings (``joint_bias_rad``, ``joint_noise_rad``): a position servo pushes with
+- joint readings (``joint_bias_rad``, ``joint_noise_rad``; ``readings``: the hand's joints, or
+  the arm's as well): a position servo pushes with
   kp (target - reading), so a reading off by n is the target moved by -n. A constant error on
   every hand joint (a calibration off by ``joint_bias_rad``) and a fresh uniform error within
   +-``joint_noise_rad`` per joint at every 100 Hz PD update (the encoder's noise) are taken off
@@ -44,6 +45,7 @@ class Perturbation:
     stick_mass_scale: float = 1.0
     stick_friction_scale: float = 1.0
     grip_offset_m: float = 0.0  # + : gripped nearer the tip
+    readings: str = "hand"  # whose joint readings are off: "hand", or "all" (the arm's as well)
 
     def __post_init__(self):
         problems = []
@@ -56,6 +58,8 @@ class Perturbation:
         for key in ("stick_mass_scale", "stick_friction_scale"):
             if not 0.5 <= getattr(self, key) <= 2.0:
                 problems.append(f"{key} must be within [0.5, 2], not {getattr(self, key):g}")
+        if self.readings not in READINGS:
+            problems.append(f"readings must be one of {', '.join(READINGS)}, not {self.readings!r}")
         if not abs(self.grip_offset_m) <= 0.01:
             problems.append(f"grip_offset_m must be within +-0.01 m, not {self.grip_offset_m:g}")
         if problems:
@@ -78,9 +82,12 @@ class Perturbation:
             parts.append(f"friction {(self.stick_friction_scale - 1) * 100:+.3g} %")
         if self.grip_offset_m:
             parts.append(f"grip {self.grip_offset_m * 1000:+.3g} mm")
+        if self.readings != "hand" and (self.joint_bias_rad or self.joint_noise_rad):
+            parts.append(f"readings: {self.readings} joints")
         return ", ".join(parts) or "nominal"
 
 
+READINGS = ("hand", "all")
 PERTURB_KEYS = tuple(f.name for f in fields(Perturbation))
 
 
@@ -93,7 +100,7 @@ def perturbation_from_options(options: dict[str, str]) -> Perturbation:
     values = {}
     for key, text in options.items():
         try:
-            values[key] = int(text) if key == "seed" else float(text)
+            values[key] = int(text) if key == "seed" else text if key == "readings" else float(text)
         except ValueError:
             kind = "a whole number" if key == "seed" else "a number"
             raise ConfigError(f"perturb.{key} must be {kind}, not {text!r}") from None
@@ -107,7 +114,8 @@ def table_cases(n_random: int = 3, seed: int = 0) -> list[Perturbation]:
     b = ISSUE_BOUNDS
     cases = [Perturbation(),
              Perturbation(joint_bias_rad=b["joint_rad"]), Perturbation(joint_bias_rad=-b["joint_rad"]),
-             Perturbation(joint_noise_rad=b["joint_rad"], seed=1)]
+             Perturbation(joint_noise_rad=b["joint_rad"], seed=1),
+             Perturbation(joint_noise_rad=b["joint_rad"], seed=1, readings="all")]
     for sign in (1.0, -1.0):
         cases.append(Perturbation(stick_mass_scale=1.0 + sign * b["stick_mass"]))
     for sign in (1.0, -1.0):
@@ -158,6 +166,12 @@ def _perturbed_task_class():
                             geom.friction = (slide * p.stick_friction_scale, *rest)
             self._reading_rng = np.random.default_rng(p.seed)
 
+        def _bind(self, physics):
+            super()._bind(physics)
+            # The servos whose joint readings are off: the hands' (or every joint's).
+            acts = [self._hand_act] + ([self._arm_act] if self.perturbation.readings == "all" else [])
+            self._misread_act = np.concatenate([np.asarray(a).reshape(-1) for a in acts])
+
         def initialize_episode(self, physics, random_state):
             super().initialize_episode(physics, random_state)
             self._reading_rng = np.random.default_rng(self.perturbation.seed)
@@ -167,7 +181,7 @@ def _perturbed_task_class():
             super().before_substep(physics, action, random_state)
             p = self.perturbation
             if pd_update and (p.joint_bias_rad or p.joint_noise_rad):
-                acts = np.asarray(self._hand_act).reshape(-1)
+                acts = self._misread_act
                 error = p.joint_bias_rad + (self._reading_rng.uniform(-p.joint_noise_rad, p.joint_noise_rad, acts.size)
                                             if p.joint_noise_rad else 0.0)
                 physics.data.ctrl[acts] -= error

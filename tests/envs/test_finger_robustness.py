@@ -20,6 +20,7 @@ from dexdrummer.envs.perturbation import (ISSUE_BOUNDS, Perturbation, make_pertu
     ({"stick_mass_scale": "abc"}, "perturb.stick_mass_scale must be a number"),
     ({"stick_friction_scale": "nan"}, "perturb.stick_friction_scale must be within"),
     ({"grip_offset_m": "0.02"}, "perturb.grip_offset_m must be within"),
+    ({"readings": "fingers"}, "perturb.readings must be one of hand, all"),
 ])
 def test_a_bad_perturbation_is_one_config_error_naming_its_key(options, message):
     with pytest.raises(ConfigError, match=message):
@@ -32,11 +33,12 @@ def test_perturbation_options_parse_and_label():
     assert p == Perturbation(seed=3, joint_noise_rad=0.001, stick_mass_scale=1.05, grip_offset_m=-0.002)
     assert p.label() == "noise 1 mrad (seed 3), mass +5 %, grip -2 mm"
     assert Perturbation(seed=4).is_nominal and Perturbation().label() == "nominal"
+    assert Perturbation(joint_bias_rad=-0.001, readings="all").label() == "bias -1 mrad, readings: all joints"
 
 
 def test_the_table_covers_each_bound_at_both_ends_and_draws_within_them():
     cases = table_cases(n_random=3)
-    assert len(cases) == 13 and cases[0].is_nominal  # nominal, 3 reading errors, 3 x 2 corners, 3 random
+    assert len(cases) == 14 and cases[0].is_nominal  # nominal, 4 reading errors, 3 x 2 corners, 3 random
     b = ISSUE_BOUNDS
     assert {c.joint_bias_rad for c in cases[1:3]} == {b["joint_rad"], -b["joint_rad"]}
     assert {c.grip_offset_m for c in cases} >= {b["grip_offset_m"], -b["grip_offset_m"]}
