@@ -7,7 +7,7 @@ normalised margin of issue 13's goals over the cases (``margin``: 0 on a goal's 
 below it). Run from the repository root:
 
     python docs/scripts/finger_stroke_robust_search.py --task unimanual_exercise --duration 12 \
-        --lead=-0.0677,-0.072,-0.063 --shape=1.382,1.30,1.45 --workers 2
+        --lead=-0.0677,-0.072,-0.063 --shape=1.382,1.30,1.45 --cases 0,1,2,12 --workers 2
 
 A candidate found here replaces the default only if it keeps every unperturbed figure of docs/grip.md's
 table (both tasks, both rates, 20 s, and the play rows).
@@ -62,10 +62,11 @@ def main(argv=None) -> int:
     ap.add_argument("--lead", default="-0.0677", help="comma-separated slow-form lead_s values")
     ap.add_argument("--shape", default="1.382", help="comma-separated slow-form shapes")
     ap.add_argument("--lift", default="0.023", help="comma-separated lifts (m)")
-    ap.add_argument("--cases", type=int, default=0, help="the first N table cases (0: all)")
+    ap.add_argument("--cases", default="", help="comma-separated indices into the table's cases (default: all)")
     ap.add_argument("--workers", type=int, default=1)
     args = ap.parse_args(argv)
-    cases = table_cases()[: args.cases or None]
+    cases = table_cases()
+    cases = [cases[int(k)] for k in args.cases.split(",")] if args.cases else cases
     changes = [{"lead_s": float(a), "shape": float(b), "lift": float(c)} for a, b, c in itertools.product(
         args.lead.split(","), args.shape.split(","), args.lift.split(","))]
     jobs = [(args.task, args.duration, ch, case) for ch in changes for case in cases]

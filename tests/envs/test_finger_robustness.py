@@ -86,3 +86,39 @@ def test_no_perturbation_is_the_unperturbed_check_and_reading_noise_moves_it(uni
                                     perturbation=Perturbation(joint_noise_rad=0.001, seed=1))
     assert same == plain
     assert noisy.tip_peak_to_peak_mm != plain.tip_peak_to_peak_mm
+
+
+# The table's three random cases (every factor within issue 37's bounds, seeds 100-102), measured
+# over 20 s as docs/grip.md's goals are (over 8 s the 2 Hz swing's peak to peak is smaller: 49.0
+# and 49.2 mm for seeds 101 and 102, so a shorter check would not measure the goal).
+RANDOM_CASES = slice(-3, None)
+
+
+@pytest.mark.slow
+def test_finger_strokes_meet_their_goals_under_three_seeded_perturbations(unimanual_cfg):
+    """Issue 37: at 2 Hz the tip swings >= 50 mm and every stroke hits once, at 4 Hz >= 30 mm likewise
+    (95 % of cycles with exactly one hit, issue 13's goal), on the unimanual task. Measured
+    (docs/notes/finger_stroke_robustness.md), seeds 100 / 101 / 102: 2 Hz swing 52.4 / 50.5 / 50.5 mm,
+    40 of 40 cycles one hit each; 4 Hz 42.8 / 41.0 / 40.9 mm, 79 of 80; impact >= 0.639 m/s, hold
+    1.0, drift <= 4.09 mm, middle / ring >= 0.517. The bimanual task's right hand misses the 2 Hz
+    swing in seed 101 (the next test)."""
+    from dexdrummer.envs.finger_robustness import run_table
+
+    rows = run_table(unimanual_cfg, table_cases()[RANDOM_CASES], rates_hz=(2.0, 4.0), duration_s=20.0)
+    assert len(rows) == 6
+    for row in rows:
+        assert set(row.goals) == {"swing", "one_hit", "impact", "hold", "drift", "back_contact"}
+        assert all(row.goals.values()), (row.case, row.report)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="issue 37 goal not met: the bimanual right hand's 2 Hz swing under seed 101 "
+                                       "is 49.5 mm against 50 (docs/notes/finger_stroke_robustness.md)")
+def test_the_bimanual_right_hands_two_hertz_swing_under_seed_101_reaches_fifty_mm(bimanual_cfg):
+    from dexdrummer.envs.grasp_check import check_finger_strokes
+
+    case = table_cases()[RANDOM_CASES][1]
+    assert case.seed == 101
+    (r,) = check_finger_strokes(bimanual_cfg, rates_hz=(2.0,), duration_s=20.0, perturbation=case)
+    assert r.single_hit_cycles == r.cycles == 40  # every stroke hits once: met (40 of 40)
+    assert r.tip_peak_to_peak_mm >= 50.0  # measured 49.5 mm: NOT met
