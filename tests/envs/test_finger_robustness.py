@@ -49,6 +49,31 @@ def test_the_table_covers_each_bound_at_both_ends_and_draws_within_them():
     assert table_cases(n_random=3) == cases  # seeded
 
 
+def _report(rate, swing, single=40, cycles=40, drift=4.0, ring=0.55):
+    from dexdrummer.envs.grasp_check import FingerStrokeReport
+
+    return FingerStrokeReport(rate_hz=rate, cycles=cycles, hits=cycles, single_hit_cycles=single,
+                              tip_peak_to_peak_mm=swing, rotation_deg=10.0, impact_speed_mean=0.6, hold_ratio=1.0,
+                              max_drift_mm=drift, finger_contact_fraction={"middle": 0.7, "ring": ring})
+
+
+def test_the_goals_are_issue_13s_at_each_rate():
+    from dexdrummer.envs.finger_robustness import RobustnessRow, goals_met, markdown_table, summary
+
+    assert all(goals_met(_report(2.0, 50.0)).values())
+    assert goals_met(_report(2.0, 49.9)) == {**goals_met(_report(2.0, 50.0)), "swing": False}
+    assert goals_met(_report(4.0, 30.0))["swing"] and not goals_met(_report(4.0, 29.9))["swing"]
+    assert goals_met(_report(4.0, 40.0, single=76, cycles=80))["one_hit"]  # 95 %
+    assert not goals_met(_report(4.0, 40.0, single=75, cycles=80))["one_hit"]
+    missed = goals_met(_report(2.0, 49.5, drift=5.1, ring=0.49))
+    assert [k for k, ok in missed.items() if not ok] == ["swing", "drift", "back_contact"]
+    with pytest.raises(ValueError, match="goals are set at"):
+        goals_met(_report(3.0, 50.0))
+    row = RobustnessRow("bias -1 mrad", {}, _report(2.0, 49.5).to_dict(), goals_met(_report(2.0, 49.5)))
+    assert "| bias -1 mrad | 2 | 49.5 **x** |" in markdown_table([row]) and "NOT met" in markdown_table([row])
+    assert summary([row]).startswith("2 Hz over 1 cases: swing >= 49.5 mm (goal 50; met 0)")
+
+
 @pytest.mark.parametrize("args", [["perturb.seed=x"], ["perturb=tabel"], ["perturb=table", "perturb.seed=1"],
                                   ["perturb=table", "rate_hz=3"], ["mode=arm", "perturb.seed=1"]])
 def test_grasp_check_bad_perturb_options_are_one_line_and_exit_2(capsys, args):
