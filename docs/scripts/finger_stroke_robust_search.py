@@ -31,10 +31,11 @@ def margin(report) -> float:
     from dexdrummer.envs import finger_robustness as g
 
     c = report.finger_contact_fraction
+    if report.hold_ratio < g.HOLD_GOAL:  # held or not: no margin above 1.0 to weigh
+        return report.hold_ratio - g.HOLD_GOAL - 1.0
     return min((report.tip_peak_to_peak_mm - g.SWING_GOAL_MM[report.rate_hz]) / g.SWING_GOAL_MM[report.rate_hz],
                (report.single_hit_cycles / report.cycles - g.ONE_HIT_GOAL) / (1.0 - g.ONE_HIT_GOAL),
                (report.impact_speed_mean - g.IMPACT_GOAL_M_S[report.rate_hz]) / g.IMPACT_GOAL_M_S[report.rate_hz],
-               report.hold_ratio - g.HOLD_GOAL,
                (g.DRIFT_GOAL_MM - report.max_drift_mm) / g.DRIFT_GOAL_MM,
                (min(c["middle"], c["ring"]) - g.BACK_CONTACT_GOAL) / g.BACK_CONTACT_GOAL)
 
