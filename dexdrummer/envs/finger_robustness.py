@@ -97,12 +97,13 @@ def summary(rows: list[RobustnessRow]) -> str:
         rep = [row.report for row in mine]
         met = {k: sum(row.goals[k] for row in mine) for k in GOAL_NAMES}
         worst_one_hit = min(r["single_hit_cycles"] / r["cycles"] for r in rep)
+        back = min(min(r["finger_contact_fraction"].get("middle", 0), r["finger_contact_fraction"].get("ring", 0))
+                   for r in rep)
         out.append(
             f"{rate:g} Hz over {len(mine)} cases: swing >= {min(r['tip_peak_to_peak_mm'] for r in rep)} mm "
             f"(goal {SWING_GOAL_MM[rate]:g}; met {met['swing']}), one hit in >= {worst_one_hit:.3f} of cycles "
             f"(goal {ONE_HIT_GOAL:g}; met {met['one_hit']}), impact >= {min(r['impact_speed_mean'] for r in rep)} m/s "
             f"(met {met['impact']}), hold >= {min(r['hold_ratio'] for r in rep)} (met {met['hold']}), drift <= "
             f"{max(r['max_drift_mm'] for r in rep)} mm (met {met['drift']}), middle / ring >= "
-            f"{min(min(r['finger_contact_fraction'].get('middle', 0), r['finger_contact_fraction'].get('ring', 0)) for r in rep)}"
-            f" (met {met['back_contact']})")
+            f"{back} (met {met['back_contact']})")
     return "\n".join(out)

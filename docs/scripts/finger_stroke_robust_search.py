@@ -82,8 +82,8 @@ def main(argv=None) -> int:
                           "one_hit_min": min(r["single_hit_cycles"] / r["cycles"] for r in rep),
                           "impact_min": min(r["impact_speed_mean"] for r in rep),
                           "drift_max_mm": max(r["max_drift_mm"] for r in rep),
-                          "back_min": min(min(r["finger_contact_fraction"]["middle"], r["finger_contact_fraction"]["ring"])
-                                          for r in rep)}), flush=True)
+                          "back_min": min(min(r["finger_contact_fraction"]["middle"],
+                                              r["finger_contact_fraction"]["ring"]) for r in rep)}), flush=True)
     return 0
 
 

@@ -96,7 +96,9 @@ def test_the_perturbed_stage_carries_the_perturbation(unimanual_cfg):
     touching = hand[m.geom_contype[hand] != 0]
     assert np.allclose(m.geom_friction[touching, 0], 0.95)  # the larger of the two is the contact's
     spec = task.grasp_spec
-    nominal = type(task).__mro__[1](replace(unimanual_cfg, stroke="fingers")).grasp_spec  # SongTask's own
+    from dexdrummer.envs.task import SongTask
+
+    nominal = SongTask(replace(unimanual_cfg, stroke="fingers")).grasp_spec
     moved = nominal.fulcrum_in_palm - spec.fulcrum_in_palm
     axis = nominal.axis_in_palm / np.linalg.norm(nominal.axis_in_palm)
     assert moved == pytest.approx(0.002 * axis)  # gripped 2 mm nearer the tip: the stick 2 mm further back
