@@ -155,7 +155,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true")
 
     p = add("grasp-check", stage.cmd_grasp_check,
-            "hold ratio and drift through scripted strikes (task=NAME [grasp_mode=reactive,fixed] [duration_s=20])")
+            "hold ratio and drift through scripted strikes (task=NAME [grasp_mode=reactive,fixed] [duration_s=20]; "
+            "mode=fingers [rate_hz=2,4] [perturb=table | perturb.KEY=VALUE])")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
     p.add_argument("--json", action="store_true")
 
