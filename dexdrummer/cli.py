@@ -160,7 +160,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true")
 
     p = add("bench", jobs.cmd_bench, "run a stage's benchmark")
-    p.add_argument("stage", choices=["music", "env", "planner", "train", "tracker", "refusals"])
+    p.add_argument("stage", choices=["music", "env", "planner", "train", "tracker", "refusals", "soak"])
     p.add_argument("--json", action="store_true")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
     return parser
@@ -180,9 +180,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except DexDrummerError as exc:
         print(f"dexdrummer: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
-    except KeyboardInterrupt:
-        print("dexdrummer: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:  # a job's Interrupted (performance.interrupt) says where its partial run is
+        print(f"dexdrummer: interrupted{': ' + str(exc) if str(exc) else ''}", file=sys.stderr)
+        return getattr(exc, "exit_status", 130)
     except BrokenPipeError:  # `dexdrummer songs | head`
         return 0
 

@@ -45,8 +45,11 @@ def warn_if_long(task_cfg, score=None) -> None:
                     len(score), seconds, len(score) / max(score.end_s, 1e-9))
 
 
-def play(cfg) -> dict:
-    """The whole job for a composed config; returns the metrics."""
+def play(cfg, on_step=None) -> dict:
+    """The whole job for a composed config; returns the metrics. ``on_step(k, t_s)`` is called
+    after each control step of the performance (``perform``'s). SIGINT or SIGTERM once the run
+    directory exists leave it marked partial (``performance.interrupt``): what was played is
+    written out and the job ends with ``Interrupted`` (exit status 130 or 143)."""
     from omegaconf import OmegaConf
 
     from dexdrummer.envs.config import camera_names, task_config_from
@@ -66,7 +69,8 @@ def play(cfg) -> dict:
 
     from dexdrummer.envs.nominal import nominal_for, nominal_loop
     from dexdrummer.envs.torchrl_env import make_env
-    from dexdrummer.performance import perform, performance_metrics, run_dir, write_performance
+    from dexdrummer.performance import perform, performance_metrics, run_dir, write_partial, write_performance
+    from dexdrummer.performance.interrupt import PerformanceInterrupted, StopSignals, partial_run
     from dexdrummer.rewards import make_reward
 
     t0 = time.perf_counter()
@@ -78,19 +82,31 @@ def play(cfg) -> dict:
     if media.video.enabled:
         media.video.check(task, env.base_env.physics)  # an unknown camera fails before the plan
     out = run_dir(cfg.get("out"), "play")
-    (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
-    log.info("planning %s: %d hits over %.1f s, %d hands", task.score.name, len(task.score), task.episode_s,
-             task.n_hands)
-    if task.hands_of_hits.n_dropped:
-        log.warning("the planner leaves out %d of the %d hits (%.0f%%): F1 can reach at most %.2f",
-                    task.hands_of_hits.n_dropped, len(task.score), 100 * task.hands_of_hits.n_dropped / len(task.score),
-                    _best_f1(len(task.score), task.hands_of_hits.n_dropped))
-    act = nominal_loop(task, nominal_for(task, env.base_env.physics, planner))
-    plan_s = time.perf_counter() - t0
-    record = perform(env, act, video=media.recorder(out / "video.mp4"), progress=bool(cfg.get("progress", True)))
-    metrics, match = performance_metrics(task, record)
-    metrics.update({"dropped_by_planner": task.hands_of_hits.dropped_by_piece, "plan_s": plan_s,
-                    "wall_s": time.perf_counter() - t0})
-    write_performance(out, task, record, metrics, match, media)
+    stop, progress = StopSignals(), {"stage": "planning", "performance_s": task.n_steps * task.cfg.control_timestep}
+    with partial_run(out, stop, progress):
+        (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
+        log.info("planning %s: %d hits over %.1f s, %d hands", task.score.name, len(task.score), task.episode_s,
+                 task.n_hands)
+        if task.hands_of_hits.n_dropped:
+            log.warning("the planner leaves out %d of the %d hits (%.0f%%): F1 can reach at most %.2f",
+                        task.hands_of_hits.n_dropped, len(task.score),
+                        100 * task.hands_of_hits.n_dropped / len(task.score),
+                        _best_f1(len(task.score), task.hands_of_hits.n_dropped))
+        act = nominal_loop(task, nominal_for(task, env.base_env.physics, planner))
+        plan_s = time.perf_counter() - t0
+        progress["stage"] = "playing"
+        try:
+            record = perform(env, act, video=media.recorder(out / "video.mp4"),
+                             progress=bool(cfg.get("progress", True)), stop=stop, on_step=on_step)
+        except PerformanceInterrupted as cut:  # what was played, written as a whole performance is
+            progress.update(played_s=len(cut.record["held"]) * task.cfg.control_timestep, outputs="cut while written")
+            write_partial(out, task, cut.record, media, cut.signum, plan_s=plan_s, wall_s=time.perf_counter() - t0)
+            progress["outputs"] = "written up to where it stopped"
+            raise
+        progress.update(stage="writing", played_s=progress["performance_s"])
+        metrics, match = performance_metrics(task, record)
+        metrics.update({"dropped_by_planner": task.hands_of_hits.dropped_by_piece, "plan_s": plan_s,
+                        "wall_s": time.perf_counter() - t0})
+        write_performance(out, task, record, metrics, match, media)
     metrics["out"] = str(out)
     return metrics

@@ -9,7 +9,7 @@ from typing import Sequence
 STAGES = {"music": "dexdrummer.benchmarks.music", "env": "dexdrummer.benchmarks.env",
           "planner": "dexdrummer.benchmarks.planner", "train": "dexdrummer.benchmarks.train",
           "tracker": "dexdrummer.benchmarks.tracker",
-          "refusals": "dexdrummer.benchmarks.refusals"}
+          "refusals": "dexdrummer.benchmarks.refusals", "soak": "dexdrummer.benchmarks.soak"}
 
 
 def run_benchmark(stage: str, json_output: bool = False, overrides: Sequence[str] = ()) -> int:

@@ -95,13 +95,17 @@ def read_wav(path: Path) -> tuple[np.ndarray, int]:
 
 
 def write_wav(path: Path, samples: np.ndarray, rate: int = SAMPLE_RATE) -> Path:
-    """Float samples ``(n, channels)`` as a 16-bit WAV file."""
+    """Float samples ``(n, channels)`` as a 16-bit WAV file. Written beside it first and moved into
+    place: a write cut by a signal leaves no truncated ``path`` (``interrupt`` removes the rest)."""
+    path = Path(path)
     pcm = (np.clip(samples, -1.0, 1.0) * 32767).astype("<i2")
-    with wave.open(str(path), "wb") as f:
+    part = path.with_name(path.name + ".part")
+    with wave.open(str(part), "wb") as f:
         f.setnchannels(pcm.shape[1])
         f.setsampwidth(2)
         f.setframerate(rate)
         f.writeframes(pcm.tobytes())
+    part.replace(path)
     return path
 
 

@@ -43,9 +43,10 @@ def media_settings(cfg) -> MediaSettings:
                          AudioSettings.from_config(cfg.get("audio", True)))
 
 
-def write_media(task, record: dict, media: MediaSettings, wav: Path) -> dict:
+def write_media(task, record: dict, media: MediaSettings, wav: Path, played_s: float | None = None) -> dict:
     """The performance's sound as ``wav`` (with audio on and FluidSynth there) and its recorded
-    video (``record["video"]``) with that sound; returns their figures for the metrics."""
+    video (``record["video"]``) with that sound; returns their figures for the metrics. Without a
+    video the sound lasts ``played_s`` (default: the whole episode)."""
     from dexdrummer.performance.audio import performance_wav
     from dexdrummer.performance.video import mux
 
@@ -54,7 +55,8 @@ def write_media(task, record: dict, media: MediaSettings, wav: Path) -> dict:
     sound = None
     if media.audio.enabled:
         # As long as the video; without one, the episode played.
-        duration = video.duration_s if video is not None else task.n_steps * task.cfg.control_timestep
+        whole = task.n_steps * task.cfg.control_timestep
+        duration = video.duration_s if video is not None else whole if played_s is None else played_s
         sound = performance_wav(task.played_score(), task.score, wav, media.audio, duration)
         figures["audio"] = sound.to_dict() if sound is not None else None
     if video is not None:
@@ -65,7 +67,26 @@ def write_media(task, record: dict, media: MediaSettings, wav: Path) -> dict:
     return figures
 
 
-def write_performance(out: Path, task, record: dict, metrics: dict, match, media: MediaSettings | None = None) -> None:
+def write_partial(out: Path, task, record: dict, media: MediaSettings, signum: int, **extra) -> dict:
+    """What an interrupted performance played (``PerformanceInterrupted.record``), written as a
+    whole one is, into ``out``, with ``metrics.json`` saying ``"partial": true``: the signal, the
+    seconds played of the performance's, and the scores of those steps against the whole score
+    (recall counts the hits not reached). The media end where the performance stopped. ``extra``
+    goes into the metrics (a job's ``plan_s``). Returns the metrics."""
+    import signal
+
+    from dexdrummer.performance.record import performance_metrics
+
+    dt = task.cfg.control_timestep
+    metrics, match = performance_metrics(task, record)
+    metrics.update({"partial": True, "signal": signal.Signals(signum).name, "played_s": len(record["held"]) * dt,
+                    "performance_s": task.n_steps * dt, **extra})
+    write_performance(out, task, record, metrics, match, media, played_s=metrics["played_s"])
+    return metrics
+
+
+def write_performance(out: Path, task, record: dict, metrics: dict, match, media: MediaSettings | None = None,
+                      played_s: float | None = None) -> None:
     """``played.mid``, ``timeline.png``, ``drift.png`` (from a record with drift), ``played.wav``,
     (with a recorded video) ``video.mp4`` and ``metrics.json`` in ``out``; the media's figures are
     added to ``metrics``."""
@@ -77,7 +98,7 @@ def write_performance(out: Path, task, record: dict, metrics: dict, match, media
     timeline_png(task.score, played, match, out / "timeline.png", task.score.name)
     if record.get("drift") is not None:
         drift_png(record["drift"], record["held"], task, out / "drift.png")
-    metrics.update(write_media(task, record, media or MediaSettings(), out / "played.wav"))
+    metrics.update(write_media(task, record, media or MediaSettings(), out / "played.wav", played_s))
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
 
 

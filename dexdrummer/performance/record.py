@@ -15,13 +15,22 @@ LONG_PERFORMANCE_S = 120.0
 PROGRESS_LOG_FRACTION = 0.1  # long performances also log their progress at every tenth
 
 
-def perform(env, act, video=None, progress: bool = True) -> dict:
+def perform(env, act, video=None, progress: bool = True, stop=None, on_step=None) -> dict:
     """One episode with ``act(td, k)`` setting the action of step ``k`` (from 1); returns what
     was recorded: tip errors, arm energy, held flags, each fulcrum's drift (m, float32: one float
     per hand per control step, small for a long song), reward terms and, with ``video`` (a
     ``VideoRecorder``), the video's figures (``record["video"]``, a ``VideoStats``): its frames are
-    rendered from the physics at the video's rate while the episode runs."""
+    rendered from the physics at the video's rate while the episode runs.
+
+    With ``stop`` (an installed ``interrupt.StopSignals``), a signal ends the episode at the end of
+    its control step: the video is finalised up to there and ``PerformanceInterrupted`` carries the
+    record of the steps played. ``on_step(k, t_s)``, when given, is called after each step ``k``
+    (``t_s``: the episode's time then), e.g. to sample the process's memory over a long song."""
+    import contextlib
+
     from tqdm import tqdm
+
+    from dexdrummer.performance.interrupt import PerformanceInterrupted
 
     base = env.base_env if hasattr(env, "base_env") else env
     task = base.task
@@ -34,30 +43,37 @@ def perform(env, act, video=None, progress: bool = True) -> dict:
     if video is not None:
         video.start(task, base.physics)
     t0 = time.perf_counter()
+    dt = task.cfg.control_timestep
     try:
-        for k in tqdm(range(1, task.n_steps + 1), desc="playing", unit="step", disable=not progress, leave=False):
-            if every and k % every == 0:
-                spent = time.perf_counter() - t0
-                log.info("played %d of %d steps (%.0f%%) in %.0f s, about %.0f s to go", k, task.n_steps,
-                         100 * k / task.n_steps, spent, spent * (task.n_steps - k) / k)
-            td = env.step(act(td, k))["next"]
-            info = td["info"]
-            tips.append(np.linalg.norm(info["stick_tip_pos"].numpy() - info["stick_tip_ref"].numpy(), axis=-1))
-            energy.append(float(info["arm_qfrc"].norm() + info["arm_qvel"].norm()))
-            held.append(info["stick_grasped"].numpy().copy())
-            drift.append(info["fulcrum_drift"].numpy().astype(np.float32))
-            speed.append(float(info["arm_speed_ratio"].max()))
-            if "reward_terms" in td.keys():
-                for name, value in td["reward_terms"].items():
-                    terms[name] = terms.get(name, 0.0) + float(value)
-            if td["done"].item():
-                break
+        with stop.deferred() if stop is not None else contextlib.nullcontext():
+            for k in tqdm(range(1, task.n_steps + 1), desc="playing", unit="step", disable=not progress, leave=False):
+                if every and k % every == 0:
+                    spent = time.perf_counter() - t0
+                    log.info("played %d of %d steps (%.0f%%) in %.0f s, about %.0f s to go", k, task.n_steps,
+                             100 * k / task.n_steps, spent, spent * (task.n_steps - k) / k)
+                td = env.step(act(td, k))["next"]
+                info = td["info"]
+                tips.append(np.linalg.norm(info["stick_tip_pos"].numpy() - info["stick_tip_ref"].numpy(), axis=-1))
+                energy.append(float(info["arm_qfrc"].norm() + info["arm_qvel"].norm()))
+                held.append(info["stick_grasped"].numpy().copy())
+                drift.append(info["fulcrum_drift"].numpy().astype(np.float32))
+                speed.append(float(info["arm_speed_ratio"].max()))
+                if "reward_terms" in td.keys():
+                    for name, value in td["reward_terms"].items():
+                        terms[name] = terms.get(name, 0.0) + float(value)
+                if on_step is not None:
+                    on_step(k, k * dt)
+                if td["done"].item() or (stop is not None and stop.signum is not None):
+                    break
     finally:
         if video is not None:
-            stats = video.stop()
-    return {"tip_error": np.array(tips), "energy": np.array(energy), "held": np.array(held),
-            "drift": drift_array(drift, task.n_hands), "arm_speed_ratio": np.array(speed), "reward_terms": terms,
-            "video": stats}
+            stats = video.stop()  # on any way out: the stream closed, playable up to its last frame
+    record = {"tip_error": np.array(tips), "energy": np.array(energy), "held": np.array(held),
+              "drift": drift_array(drift, task.n_hands), "arm_speed_ratio": np.array(speed), "reward_terms": terms,
+              "video": stats}
+    if stop is not None and stop.signum is not None:
+        raise PerformanceInterrupted(stop.signum, record)
+    return record
 
 
 def drift_array(drift: list, n_hands: int) -> np.ndarray:

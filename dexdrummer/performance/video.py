@@ -203,10 +203,15 @@ def mux(stats: VideoStats, wav: Path | None) -> Path:
     if wav is None:
         stats.silent_path.replace(stats.path)
         return stats.path
+    # Into a file beside it, moved into place when whole: a mux cut by a signal leaves no broken
+    # video.mp4 (the ".part." name keeps the extension ffmpeg picks the container by).
+    part = stats.path.with_name(f"{stats.path.stem}.part{stats.path.suffix}")
     cmd = [imageio_ffmpeg.get_ffmpeg_exe(), "-y", "-loglevel", "error", "-i", str(stats.silent_path), "-i", str(wav),
-           "-map", "0:v:0", "-map", "1:a:0", "-c:v", "copy", "-c:a", "aac", "-b:a", "192k", str(stats.path)]
+           "-map", "0:v:0", "-map", "1:a:0", "-c:v", "copy", "-c:a", "aac", "-b:a", "192k", str(part)]
     done = subprocess.run(cmd, capture_output=True, text=True)
     if done.returncode:
+        part.unlink(missing_ok=True)
         raise RuntimeError(f"ffmpeg could not mux {wav.name} into {stats.path.name}: {done.stderr.strip()}")
+    part.replace(stats.path)
     stats.silent_path.unlink()
     return stats.path
