@@ -90,12 +90,14 @@ PLAY = ["play", "task=unimanual_exercise", "song=exercise_120", "tempo_scale=1",
 
 
 def _interrupted_play(out: Path, signum: int) -> subprocess.CompletedProcess:
-    """``dexdrummer play`` in a subprocess, sent ``signum`` a second into its performance (once the
-    video stream exists and has frames)."""
+    """``dexdrummer play`` in a subprocess, its process group sent ``signum`` a second into its
+    performance (once the video stream exists and has frames)."""
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(REPO), os.environ.get("PYTHONPATH")])),
            "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    # A session of its own, signalled as a whole: as a terminal's Ctrl-C reaches every process of
+    # the job (FluidSynth, ffmpeg), not only Python.
     proc = subprocess.Popen([sys.executable, "-m", "dexdrummer.cli", *PLAY, f"out={out}"], env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     silent = out / "video.silent.mp4"
     deadline = time.monotonic() + 240
     while not (silent.is_file() and silent.stat().st_size > 0) and proc.poll() is None:
@@ -103,7 +105,7 @@ def _interrupted_play(out: Path, signum: int) -> subprocess.CompletedProcess:
         time.sleep(0.1)
     time.sleep(1.0)
     assert proc.poll() is None, "the performance ended before the signal"
-    proc.send_signal(signum)
+    os.killpg(proc.pid, signum)
     stdout, stderr = proc.communicate(timeout=240)
     return subprocess.CompletedProcess(proc.args, proc.returncode, stdout, stderr)
 
@@ -134,3 +136,12 @@ def test_a_performance_stopped_by_a_signal_leaves_a_marked_partial_run_with_play
     for seconds in (video.frames / FPS, video.container_s, video.sound_s):
         assert abs(seconds - played) <= frame, (seconds, played)
     assert abs(wav_seconds(out / "played.wav") - played) <= frame
+
+
+def test_bench_soak_refuses_a_bad_duration_in_one_line(capsys):
+    from dexdrummer.cli import main
+
+    assert main(["bench", "soak", "duration_s=abc"]) == 2
+    assert main(["bench", "soak", "duration_s=0"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 2 and all(line.startswith("dexdrummer: error: bench soak: duration_s") for line in err)

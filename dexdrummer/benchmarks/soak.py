@@ -3,10 +3,11 @@
 ``dexdrummer bench soak [duration_s=600] [sample_s=1] [out=DIR] [KEY=VALUE ...] [--json]`` plays
 a song looped (``repeat=N``) to at least ``duration_s`` at its own tempo (``tempo_scale=1``), with
 the default video (60 fps) and sound, in this process, sampling its resident memory (RSS) every
-``sample_s`` of performance time into ``rss.csv`` and ``rss.png`` in the run directory. The limits
-are the issue's: RSS may grow at most ``LIMIT_MB`` from the first minute (``FROM_S``) to the
-performance's end, and ``video.mp4`` (decoded to its end: frames, container, sound track) and
-``played.wav`` must each last the performance's length within one video frame.
+``sample_s`` of performance time into ``rss.csv`` and ``rss.png`` in the run directory (the
+figures also in its ``soak.json``). The limits are the issue's: RSS may grow at most ``LIMIT_MB``
+from the first minute (``FROM_S``) to the performance's end, and ``video.mp4`` (decoded to its
+end: frames, container, sound track) and ``played.wav`` must each last the performance's length
+within one video frame.
 
 The default is the unimanual single-drum exercise (``exercise_120``, a 6 s loop): planning a long
 bimanual song takes about its own length here, the exercise a small share of it. Any other task
@@ -16,6 +17,7 @@ an hour on two cores; ``make test`` runs none of it (tests/test_interrupt.py pla
 
 from __future__ import annotations
 
+import json
 import logging
 import math
 import os
@@ -172,11 +174,13 @@ def run(overrides: list[str]) -> dict:
     title = f"{task_cfg.song} x{n} ({performance_s:.0f} s at 1x, {task_cfg.name})"
     rss_png(sampler.rows, figures, out / "rss.png", title)
     files = media_figures(out, performance_s, media.video.fps) if media.video.enabled or media.audio.enabled else {}
-    return {"song": task_cfg.song, "task": task_cfg.name, "repeat": n, "performance_s": performance_s,
-            "played_s": sampler.rows[-1][0] if sampler.rows else 0.0, "wall_s": wall_s, "plan_s": metrics["plan_s"],
-            "f1": metrics["f1"], "stick_hold_ratio": metrics["stick_hold_ratio"], "limit_mb": LIMIT_MB,
-            "rss": {**figures, "after_writing_mb": after_writing_mb, "samples": len(sampler.rows)},
-            "media": files, "out": str(out)}
+    result = {"song": task_cfg.song, "task": task_cfg.name, "repeat": n, "performance_s": performance_s,
+              "played_s": sampler.rows[-1][0] if sampler.rows else 0.0, "wall_s": wall_s, "plan_s": metrics["plan_s"],
+              "f1": metrics["f1"], "stick_hold_ratio": metrics["stick_hold_ratio"], "limit_mb": LIMIT_MB,
+              "rss": {**figures, "after_writing_mb": after_writing_mb, "samples": len(sampler.rows)},
+              "media": files, "out": str(out)}
+    (out / "soak.json").write_text(json.dumps(result, indent=2) + "\n")  # beside rss.csv, for the record
+    return result
 
 
 def _yes(ok: bool) -> str:

@@ -115,8 +115,12 @@ def partial_run(out: Path, stop: StopSignals, progress: dict):
     with stop.installed():
         try:
             yield
-        except KeyboardInterrupt as exc:  # Interrupted, or a Ctrl-C that came before the handler
-            signum = getattr(exc, "signum", signal.SIGINT)
+        except BaseException as exc:
+            # Interrupted, or a Ctrl-C as Python raises it; or, once a signal came, whatever it broke
+            # (a terminal's Ctrl-C also stops FluidSynth or the mux's ffmpeg mid-file)
+            if not isinstance(exc, KeyboardInterrupt) and stop.signum is None:
+                raise
+            signum = getattr(exc, "signum", None) or stop.signum or signal.SIGINT
             if threading.current_thread() is threading.main_thread():
                 for s in SIGNALS:  # the clean-up takes milliseconds: not itself cut (installed restores)
                     signal.signal(s, signal.SIG_IGN)
