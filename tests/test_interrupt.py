@@ -57,6 +57,13 @@ def test_an_interrupted_run_keeps_its_files_drops_its_temporary_ones_and_is_mark
     assert remove_temporary(tmp_path) == []
 
 
+def test_a_run_written_again_into_the_same_directory_drops_the_old_marker(tmp_path):
+    (tmp_path / MARKER).write_text("{}")
+    with partial_run(tmp_path, StopSignals(), {"stage": "planning", "performance_s": 1.0}):
+        (tmp_path / "metrics.json").write_text("{}")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["metrics.json"]
+
+
 def test_a_wav_is_written_whole_or_not_at_all(tmp_path):
     path = write_wav(tmp_path / "a.wav", np.zeros((4410, 2), np.float32))
     assert [p.name for p in tmp_path.iterdir()] == ["a.wav"] and wav_seconds(path) == pytest.approx(0.1)

@@ -111,7 +111,9 @@ def partial_run(out: Path, stop: StopSignals, progress: dict):
     """The job's stretch that writes into ``out``, with ``stop`` installed: an interruption leaves
     ``out`` without temporary files and with its ``PARTIAL`` marker, and ends as ``Interrupted``
     with a one-line message. ``progress`` is the job's to fill as it goes: ``stage`` (planning,
-    playing, writing) and, once known, ``played_s`` and ``performance_s``."""
+    playing, writing) and, once known, ``played_s`` and ``performance_s``. A marker left by an
+    earlier run into the same ``out`` goes first: the run written now says what it is."""
+    (out / MARKER).unlink(missing_ok=True)
     with stop.installed():
         try:
             yield
