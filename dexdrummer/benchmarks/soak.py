@@ -103,16 +103,22 @@ def rss_png(rows: list, figures: dict, path: Path, title: str) -> Path:
     return path
 
 
+def episode_s(task_cfg) -> float:
+    """The task's performance length (s): its score's, after the lead-in, and the tail."""
+    from dexdrummer.envs.episode_score import build_score
+    from dexdrummer.kit import load_kit_layout
+
+    return build_score(task_cfg, load_kit_layout(task_cfg.kit).piece_names)[0].end_s + task_cfg.tail_s
+
+
 def repeats_for(task_cfg, duration_s: float) -> int:
     """How many passes of the task's song make a performance of at least ``duration_s``."""
     from dataclasses import replace
 
-    from dexdrummer.play_song import target_score
-
-    once = target_score(replace(task_cfg, repeat=1)).end_s + task_cfg.tail_s
+    once = episode_s(replace(task_cfg, repeat=1))
     if once >= duration_s:
         return 1
-    period = target_score(replace(task_cfg, repeat=2)).end_s + task_cfg.tail_s - once
+    period = episode_s(replace(task_cfg, repeat=2)) - once
     return 1 + math.ceil((duration_s - once) / period - 1e-9)
 
 
@@ -155,12 +161,12 @@ def run(overrides: list[str]) -> dict:
     n = repeats_for(task_config_from(compose(base)), duration_s)
     cfg = compose([*base, f"repeat={n}"])
     task_cfg = task_config_from(cfg)
-    from dexdrummer.play_song import play, target_score
+    from dexdrummer.play_song import play
 
     from dexdrummer.performance import media_settings
 
     dt = task_cfg.control_timestep
-    n_steps = int(math.ceil((target_score(task_cfg).end_s + task_cfg.tail_s) / dt))  # the task's own count
+    n_steps = int(math.ceil(episode_s(task_cfg) / dt))  # the task's own count (SongTask.n_steps)
     performance_s = n_steps * dt
     media = media_settings(cfg)
     sampler = RssSampler(sample_s, n_steps, dt)
