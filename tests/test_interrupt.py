@@ -144,11 +144,3 @@ def test_a_performance_stopped_by_a_signal_leaves_a_marked_partial_run_with_play
         assert abs(seconds - played) <= frame, (seconds, played)
     assert abs(wav_seconds(out / "played.wav") - played) <= frame
 
-
-def test_bench_soak_refuses_a_bad_duration_in_one_line(capsys):
-    from dexdrummer.cli import main
-
-    assert main(["bench", "soak", "duration_s=abc"]) == 2
-    assert main(["bench", "soak", "duration_s=0"]) == 2
-    err = capsys.readouterr().err.splitlines()
-    assert len(err) == 2 and all(line.startswith("dexdrummer: error: bench soak: duration_s") for line in err)

@@ -42,6 +42,21 @@ def rss_bytes() -> int:
     return psutil.Process().memory_info().rss
 
 
+def children_rss_bytes() -> int | None:
+    """The RSS of this process's children (the video encoder): ``None`` without psutil."""
+    try:
+        import psutil
+    except ImportError:
+        return None
+    total = 0
+    for child in psutil.Process().children(recursive=True):
+        try:
+            total += child.memory_info().rss
+        except psutil.Error:  # ended between the listing and the reading
+            pass
+    return total
+
+
 class RssSampler:
     """``perform``'s ``on_step``: the process's RSS every ``every_s`` of performance time, with
     the wall time since the sampler was made, and a log line every ``LOG_EVERY_S``."""
@@ -49,6 +64,7 @@ class RssSampler:
     def __init__(self, every_s: float, n_steps: int, control_timestep: float):
         self.every_s, self.n_steps, self.performance_s = every_s, n_steps, n_steps * control_timestep
         self.rows: list[tuple[float, float, float]] = []  # (performance s, wall s, RSS MB)
+        self.children_mb: list[float | None] = []  # the encoder's, beside each row (not in the limit)
         self._t0 = time.perf_counter()
         self._next_s, self._next_log_s = 0.0, LOG_EVERY_S
 
@@ -57,6 +73,8 @@ class RssSampler:
             return
         wall = time.perf_counter() - self._t0
         self.rows.append((t_s, wall, rss_bytes() / 1e6))
+        children = children_rss_bytes()
+        self.children_mb.append(None if children is None else children / 1e6)
         self._next_s = (math.floor(t_s / self.every_s + 1e-9) + 1) * self.every_s
         if t_s + 1e-9 >= self._next_log_s:
             log.info("soak: %.0f of %.0f s played in %.0f s wall, RSS %.0f MB", t_s, self.performance_s, wall,
@@ -64,7 +82,9 @@ class RssSampler:
             self._next_log_s += LOG_EVERY_S
 
     def write_csv(self, path: Path) -> Path:
-        lines = ["performance_s,wall_s,rss_mb", *(f"{t:.3f},{w:.3f},{r:.2f}" for t, w, r in self.rows)]
+        lines = ["performance_s,wall_s,rss_mb,children_rss_mb",
+                 *(f"{t:.3f},{w:.3f},{r:.2f},{'' if c is None else f'{c:.2f}'}"
+                   for (t, w, r), c in zip(self.rows, self.children_mb))]
         path.write_text("\n".join(lines) + "\n")
         return path
 
@@ -177,13 +197,15 @@ def run(overrides: list[str]) -> dict:
     out = Path(metrics["out"])
     sampler.write_csv(out / "rss.csv")
     figures = growth(sampler.rows, min(FROM_S, performance_s / 10))
+    children = [c for (t, _, _), c in zip(sampler.rows, sampler.children_mb) if t + 1e-9 >= figures["from_s"]] or [None]
     title = f"{task_cfg.song} x{n} ({performance_s:.0f} s at 1x, {task_cfg.name})"
     rss_png(sampler.rows, figures, out / "rss.png", title)
     files = media_figures(out, performance_s, media.video.fps) if media.video.enabled or media.audio.enabled else {}
     result = {"song": task_cfg.song, "task": task_cfg.name, "repeat": n, "performance_s": performance_s,
               "played_s": sampler.rows[-1][0] if sampler.rows else 0.0, "wall_s": wall_s, "plan_s": metrics["plan_s"],
               "f1": metrics["f1"], "stick_hold_ratio": metrics["stick_hold_ratio"], "limit_mb": LIMIT_MB,
-              "rss": {**figures, "after_writing_mb": after_writing_mb, "samples": len(sampler.rows)},
+              "rss": {**figures, "after_writing_mb": after_writing_mb, "samples": len(sampler.rows),
+                      "children_from_mb": children[0], "children_end_mb": children[-1]},
               "media": files, "out": str(out)}
     (out / "soak.json").write_text(json.dumps(result, indent=2) + "\n")  # beside rss.csv, for the record
     return result
@@ -200,7 +222,9 @@ def describe(r: dict) -> str:
              f"{r['stick_hold_ratio']:.2f}",
              f"RSS {g['rss_from_mb']:.0f} MB at {g['from_s']:.0f} s, {g['rss_end_mb']:.0f} MB at the end: growth "
              f"{g['growth_mb']:+.1f} MB = {g['growth_over_limit']:.3f} of the limit ({r['limit_mb']:g} MB; goal "
-             f"<= 1); peak {g['peak_after_mb']:.0f} MB, {g['after_writing_mb']:.0f} MB after writing the outputs"]
+             f"<= 1); peak {g['peak_after_mb']:.0f} MB, {g['after_writing_mb']:.0f} MB after writing the outputs"
+             + (f"; the encoder's {g['children_from_mb']:.0f} -> {g['children_end_mb']:.0f} MB"
+                if g.get("children_end_mb") is not None else "")]
     frame = m.get("frame_s", 0.0)
     if "video" in m:
         v = m["video"]
