@@ -209,7 +209,10 @@ def run(overrides: list[str]) -> dict:
     if rest:
         raise ConfigError(f"bench refusals takes cases= and timeout_s= only, not {rest[0]!r}")
     cases = select(own.get("cases"))
-    timeout_s = float(own.get("timeout_s", 60))
+    try:
+        timeout_s = float(own.get("timeout_s", 60))
+    except ValueError:
+        raise ConfigError(f"timeout_s must be a number of seconds, not {own['timeout_s']!r}") from None
     fixtures = Path(tempfile.mkdtemp(prefix="refusal-fixtures-"))
     try:
         write_fixtures(fixtures)

@@ -144,6 +144,7 @@ def repeats_for(task_cfg, duration_s: float) -> int:
 
 def media_figures(out: Path, performance_s: float, fps: float) -> dict:
     """The run's ``video.mp4`` and ``played.wav`` against the performance's length (one frame)."""
+    from dexdrummer.performance.interrupt import TEMPORARY
     from dexdrummer.performance.probe import probe_video, wav_seconds
 
     frame = 1.0 / fps
@@ -160,7 +161,7 @@ def media_figures(out: Path, performance_s: float, fps: float) -> dict:
     if wav.is_file():
         s = wav_seconds(wav)
         figures["wav"] = {"duration_s": s, "within_one_frame": abs(s - performance_s) <= tolerance}
-    figures["temporary_files"] = sorted(p.name for p in out.iterdir() if ".part" in p.name or ".silent." in p.name)
+    figures["temporary_files"] = sorted({p.name for pattern in TEMPORARY for p in out.glob(pattern)})
     return figures
 
 

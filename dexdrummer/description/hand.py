@@ -14,6 +14,7 @@ finger strokes' offsets are in those names too, so a hand with fewer fingers tak
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Mapping
 
 FINGERS: tuple[str, ...] = ("thumb", "index", "middle", "ring", "little")
@@ -103,13 +104,13 @@ class HandModel:
         """The finger (an index into ``finger_names``) that joint ``joint_name`` belongs to."""
         return self.finger_of_joint[self.joint_names.index(joint_name)]
 
-    @property
+    @cached_property  # read at every PD update (the grip's contact flags reduce onto fingers)
     def grip_finger_starts(self) -> tuple[int, ...]:
         """Where each finger's links start in ``grip_links`` (per-link flags reduce onto fingers)."""
         fingers = [self.finger_of(link) for link in self.grip_links]
         return tuple(fingers.index(f) for f in range(self.n_fingers))
 
-    @property
+    @cached_property  # read every control step
     def pinch_index(self) -> tuple[int, int]:
         """The pinch fingers as indices into ``finger_names``."""
         return tuple(self.finger_names.index(f) for f in self.pinch_fingers)

@@ -26,7 +26,7 @@ def drift_png(drift: np.ndarray, held: np.ndarray, task, path: Path) -> Path:
     from dexdrummer.envs.stage_binding import HAND_NAMES
 
     dt = task.cfg.control_timestep
-    drift_mm = np.asarray(drift, dtype=np.float64).reshape(len(drift), -1) * 1000.0
+    drift_mm = np.asarray(drift, dtype=np.float64).reshape(-1, task.n_hands) * 1000.0  # (0, n) when nothing was played
     t = (np.arange(len(drift_mm)) + 1) * dt  # the end of each control step, when drift was measured
     radius_mm = task.grasp_spec.held_radius * 1000.0
     losses = first_loss_s(held, dt)
