@@ -137,10 +137,11 @@ def test_a_performance_stopped_by_a_signal_leaves_a_marked_partial_run_with_play
     assert 0 < played < metrics["performance_s"] == pytest.approx(18.0) and marker["played_s"] == played
     assert metrics["played_fraction"] == pytest.approx(played / metrics["performance_s"])
 
-    frame = 1.0 / FPS + 1e-6  # the last frame shows the stage at the end of the last step played
+    frame = 1.0 / FPS + 1e-6
     video = probe_video(out / "video.mp4")
     assert video.playable, video.errors
-    for seconds in (video.frames / FPS, video.container_s, video.sound_s):
+    assert video.frames == round(played * FPS)  # the frames of the steps played, not one of the stop's moment
+    for seconds in (video.container_s, video.sound_s):
         assert abs(seconds - played) <= frame, (seconds, played)
     assert abs(wav_seconds(out / "played.wav") - played) <= frame
 

@@ -143,7 +143,8 @@ def repeats_for(task_cfg, duration_s: float) -> int:
 
 
 def media_figures(out: Path, performance_s: float, fps: float) -> dict:
-    """The run's ``video.mp4`` and ``played.wav`` against the performance's length (one frame)."""
+    """The run's ``video.mp4`` and ``played.wav`` against the length played (``performance_s``;
+    one frame's tolerance)."""
     from dexdrummer.performance.probe import probe_video, wav_seconds
 
     frame = 1.0 / fps
@@ -200,10 +201,13 @@ def run(overrides: list[str]) -> dict:
     children = [c for (t, _, _), c in zip(sampler.rows, sampler.children_mb) if t + 1e-9 >= figures["from_s"]] or [None]
     title = f"{task_cfg.song} x{n} ({performance_s:.0f} s at 1x, {task_cfg.name})"
     rss_png(sampler.rows, figures, out / "rss.png", title)
-    files = media_figures(out, performance_s, media.video.fps) if media.video.enabled or media.audio.enabled else {}
+    # A dropped stick ends the episode early (task.terminate_on_drop): the media are as long as what was played.
+    played_s = round(metrics["played_fraction"] * n_steps) * dt
+    files = media_figures(out, played_s, media.video.fps) if media.video.enabled or media.audio.enabled else {}
     result = {"song": task_cfg.song, "task": task_cfg.name, "repeat": n, "performance_s": performance_s,
-              "played_s": sampler.rows[-1][0] if sampler.rows else 0.0, "wall_s": wall_s, "plan_s": metrics["plan_s"],
-              "f1": metrics["f1"], "stick_hold_ratio": metrics["stick_hold_ratio"], "limit_mb": LIMIT_MB,
+              "played_s": played_s, "first_stick_loss_s": metrics.get("first_stick_loss_s"), "wall_s": wall_s,
+              "plan_s": metrics["plan_s"], "f1": metrics["f1"], "stick_hold_ratio": metrics["stick_hold_ratio"],
+              "limit_mb": LIMIT_MB,
               "rss": {**figures, "after_writing_mb": after_writing_mb, "samples": len(sampler.rows),
                       "children_from_mb": children[0], "children_end_mb": children[-1]},
               "media": files, "out": str(out)}
@@ -219,7 +223,9 @@ def describe(r: dict) -> str:
     g, m = r["rss"], r["media"]
     lines = [f"soak {r['song']} x{r['repeat']} on {r['task']}: {r['played_s']:.1f} of {r['performance_s']:.1f} s "
              f"played at 1x in {r['wall_s']:.0f} s wall (plan {r['plan_s']:.0f} s), F1 {r['f1']:.3f}, stick held "
-             f"{r['stick_hold_ratio']:.2f}",
+             f"{r['stick_hold_ratio']:.2f} (first lost at {r.get('first_stick_loss_s')} s)"
+             + ("" if r["played_s"] >= r["performance_s"] - 1e-6 else
+                "; the episode ended early: a dropped stick (task.terminate_on_drop=false plays on)"),
              f"RSS {g['rss_from_mb']:.0f} MB at {g['from_s']:.0f} s, {g['rss_end_mb']:.0f} MB at the end: growth "
              f"{g['growth_mb']:+.1f} MB = {g['growth_over_limit']:.3f} of the limit ({r['limit_mb']:g} MB; goal "
              f"<= 1); peak {g['peak_after_mb']:.0f} MB, {g['after_writing_mb']:.0f} MB after writing the outputs"
@@ -232,7 +238,7 @@ def describe(r: dict) -> str:
         playable = "yes" if v["playable"] else "NO: " + "; ".join(v["errors"][:2])
         lines.append(f"video.mp4: {v['frames']} frames = {v['frames_s']:.3f} s, container {fmt(v['container_s'])}, "
                      f"sound track {fmt(v['sound_track_s'])}; playable {playable}; within one frame "
-                     f"({frame * 1000:.1f} ms) of the performance: {_yes(v['within_one_frame'])}")
+                     f"({frame * 1000:.1f} ms) of the performance played: {_yes(v['within_one_frame'])}")
     if "wav" in m:
         w = m["wav"]
         lines.append(f"played.wav: {w['duration_s']:.3f} s; within one frame: {_yes(w['within_one_frame'])}")

@@ -164,6 +164,7 @@ class VideoRecorder:
         self._task, self._data = task, physics.data.ptr
         self._end_s = task.n_steps * task.cfg.control_timestep
         self._frames, self._render_s, self._encode_s = 0, 0.0, 0.0
+        self._held, self._written = None, 0
         task.frame_hook = self._frame
         task.next_frame_s = self._frame(physics)  # the first frame: the stage as the episode starts
 
@@ -176,7 +177,13 @@ class VideoRecorder:
             views.append(self._renderer.render())
         image = views[0] if len(views) == 1 else tile(views, *self._grid)
         t1 = time.perf_counter()
-        self._writer.append_data(image)
+        # Each frame is written once the next one is rendered: ``stop`` leaves out a frame of the very
+        # moment the episode stopped (an interrupted or dropped performance's), which would make the
+        # video a frame longer than what was played.
+        if self._held is not None:
+            self._writer.append_data(self._held)
+            self._written += 1
+        self._held = image
         self._render_s += t1 - t0
         self._encode_s += time.perf_counter() - t1
         self._frames += 1
@@ -187,11 +194,16 @@ class VideoRecorder:
         self._task.frame_hook = None
         self._task.next_frame_s = float("inf")
         t0 = time.perf_counter()
+        held_s = (self._frames - 1) / self.settings.fps
+        if self._held is not None and (held_s < self._data.time - 1e-6 or not self._written):
+            self._writer.append_data(self._held)  # (a frame of the stop's moment only as a video's one frame)
+            self._written += 1
+        self._held = None
         self._writer.close()  # the encoder's last frames
         self._renderer.close()
         rows, cols = self._grid
         s = self.settings
-        return VideoStats(self.path, self.silent_path, self._frames, s.fps, cols * s.width, rows * s.height,
+        return VideoStats(self.path, self.silent_path, self._written, s.fps, cols * s.width, rows * s.height,
                           s.cameras, self._render_s, self._encode_s + time.perf_counter() - t0)
 
 
