@@ -11,8 +11,8 @@ within one video frame.
 
 The default is the unimanual single-drum exercise (``exercise_120``, a 6 s loop): planning a long
 bimanual song takes about its own length here, the exercise a small share of it. Any other task
-and song can be given (``task=bimanual_song song=rock_easy``). The 10 min soak takes about half
-an hour on two cores; ``make test`` runs none of it (tests/test_interrupt.py plays a few seconds).
+and song can be given (``task=bimanual_song song=rock_easy``). The 10 min soak takes about twenty
+minutes on two cores; ``make test`` runs none of it (tests/test_interrupt.py plays a few seconds).
 """
 
 from __future__ import annotations
